@@ -247,6 +247,31 @@ def test_damped_solve_near_singularity_is_bounded() -> None:
     assert info.damping == 0.0
 
 
+@pytest.mark.parametrize(
+    ("shape", "s_min"),
+    [((6, 6), 0.5), ((6, 6), 1e-3), ((6, 6), 0.0), ((3, 5), 0.3), ((3, 5), 1e-4), ((6, 4), 0.2)],
+)
+def test_damped_solve_matches_the_svd_formula(shape, s_min) -> None:
+    """x = sum_i s_i / (s_i^2 + lambda^2) v_i u_i' b with numpy's SVD, lambda from Damping."""
+    rng = np.random.default_rng(int(1e4 * s_min) + shape[1])
+    m, n = shape
+    r = min(m, n)
+    U = np.linalg.qr(rng.normal(size=(m, m)))[0][:, :r]
+    V = np.linalg.qr(rng.normal(size=(n, n)))[0][:, :r]
+    s = np.concatenate([np.linspace(1.5, 0.6, r - 1), [s_min]])
+    J = U @ np.diag(s) @ V.T
+    b = rng.normal(size=(m, 2))
+    damping = Damping(threshold=0.02, max_damping=0.02)
+    x, info = damped_solve(J, b, damping)
+    u, sv, vt = np.linalg.svd(J, full_matrices=False)
+    sigma = sv[-1]
+    lam2 = 0.0 if sigma >= 0.02 else (1 - (sigma / 0.02) ** 2) * 0.02**2
+    expected = vt.T @ np.diag(sv / (sv**2 + lam2)) @ u.T @ b
+    np.testing.assert_allclose(x, expected, atol=1e-9)
+    assert info.sigma_min == pytest.approx(s_min, abs=1e-7)
+    assert info.damping == pytest.approx(np.sqrt(lam2), abs=1e-12)
+
+
 def test_stretched_knee_gives_finite_bounded_velocities(bundled) -> None:
     """Ask the CoM to rise beyond the legs' reach: no NaN, velocities bounded."""
     robot = bundled
@@ -275,3 +300,84 @@ def test_stretched_knee_gives_finite_bounded_velocities(bundled) -> None:
     assert knee < 0.2  # the knee has stretched
     assert peak <= 8.0 + 1e-9  # rad/s: the URDF velocity limit holds through the singularity
     assert w.resolution.info.damping > 0.0
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-9, 1e-5, 0.3, 2.0, np.pi - 1e-2, np.pi - 1e-6, np.pi])
+def test_log3_matches_pinocchio(angle) -> None:
+    """The compiled rotation logarithm against pinocchio's, small angles to pi."""
+    from zmpwalk.kinematics.whole_body import log3
+
+    rng = np.random.default_rng(int(angle * 1e3))
+    for _ in range(5):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        R = pin.exp3(angle * axis)
+        w = log3(R)
+        if angle < np.pi - 1e-3:
+            np.testing.assert_allclose(w, pin.log3(R), atol=1e-10)
+        # at pi, w and -w are the same rotation: compare the rotations
+        np.testing.assert_allclose(pin.exp3(w), R, atol=1e-9)
+        assert np.linalg.norm(w) == pytest.approx(angle, abs=1e-9)
+
+
+def test_resolve_with_two_world_limbs_and_a_body_limb() -> None:
+    """The generic resolution (random Jacobians: a pose limb, a position limb and a
+    body-relative limb) reproduces every command through the kinematic relations
+    x_i' = X_i x_o + J_i q_i' and c' = X_c x_o + sum_i J_ci q_i' (eq. 166-171)."""
+    from zmpwalk.kinematics.resolution import (
+        BodyLimbTask,
+        ResolutionProblem,
+        WorldLimbTask,
+        resolve,
+        transfer,
+    )
+
+    rng = np.random.default_rng(5)
+
+    def well_conditioned(m, n):
+        return np.linalg.qr(rng.normal(size=(max(m, n), max(m, n))))[0][:m, :n] * 0.5
+
+    J1, J2, J3, J4 = (
+        well_conditioned(6, 6),
+        well_conditioned(6, 6),
+        well_conditioned(3, 3),
+        well_conditioned(3, 3),
+    )
+    Jc = [rng.normal(size=(3, n)) * 0.05 for n in (6, 6, 3, 3)]
+    r1, r2, r3, rc = (rng.normal(size=3) * 0.3 for _ in range(4))
+    x1, x2, x3, u4 = rng.normal(size=6), rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
+    cdot, omega = rng.normal(size=3), rng.normal(size=3)
+    problem = ResolutionProblem(
+        base_jacobian=J1,
+        base_com_jacobian=Jc[0],
+        base_offset=r1,
+        base_velocity=x1,
+        com_offset=rc,
+        com_velocity=cdot,
+        body_angular_velocity=omega,
+        world_limbs=(WorldLimbTask(J2, Jc[1], r2, x2), WorldLimbTask(J3, Jc[2], r3, x3)),
+        body_limbs=(BodyLimbTask(J4, Jc[3], u4),),
+    )
+    res = resolve(problem)
+    xo = res.body_twist
+    q2, q3 = res.world_qdots
+    (q4,) = res.body_qdots
+    np.testing.assert_allclose(transfer(r1) @ xo + J1 @ res.base_qdot, x1, atol=1e-10)
+    np.testing.assert_allclose(transfer(r2) @ xo + J2 @ q2, x2, atol=1e-10)
+    np.testing.assert_allclose((transfer(r3) @ xo)[:3] + J3 @ q3, x3, atol=1e-10)
+    np.testing.assert_allclose(J4 @ q4, u4, atol=1e-10)
+    com_rate = (transfer(rc) @ xo)[:3] + Jc[0] @ res.base_qdot + Jc[1] @ q2 + Jc[2] @ q3
+    np.testing.assert_allclose(com_rate + Jc[3] @ q4, cdot, atol=1e-10)
+    np.testing.assert_allclose(xo[3:], omega, atol=1e-10)
+    assert res.info.damping == 0.0
+
+
+def test_non_finite_configuration_is_a_kinematics_error(bundled) -> None:
+    from zmpwalk.exceptions import KinematicsError
+
+    res = KinematicResolver(bundled, OPEN)
+    q = bundled.q_nominal.copy()
+    tgt = random_targets(bundled, q, np.random.default_rng(0), "left")
+    q[10] = np.nan
+    with pytest.raises(KinematicsError, match="jacobian"):
+        res.compute(q, tgt)

@@ -17,13 +17,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pinocchio as pin
 
-from zmpwalk.balance.estimation import FootSensor, KinematicEstimator, measured_zmp
+from zmpwalk.balance.estimation import FootSensor, KinematicEstimator, ZmpEstimator
 from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains
 from zmpwalk.kinematics.joint_trajectory import base_limb_sides, initial_configuration, targets_at
 from zmpwalk.kinematics.whole_body import (
     HandTarget,
     KinematicResolver,
     ResolverConfig,
+    WholeBodyTargets,
 )
 from zmpwalk.pattern import WalkingPattern
 from zmpwalk.robots.model import RobotModel
@@ -36,9 +37,8 @@ class Measurement:
     t: float
     joints: np.ndarray  # encoder angles, pinocchio joint order [rad]
     imu_rotation: np.ndarray  # IMU orientation in world (3, 3)
-    wrenches: dict[
-        str, tuple[np.ndarray, np.ndarray]
-    ]  # ankle F/T (force, torque) in the sensor frame
+    forces: np.ndarray  # ankle F/T forces, rows left, right, each in its sensor frame [N], (2, 3)
+    torques: np.ndarray  # ankle F/T moments about the sensor origins, same frames [N m], (2, 3)
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ class ControllerOutput:
     com_estimate: np.ndarray  # world [m]
     zmp_measured: np.ndarray  # world (x, y) [m], NaN when no foot is loaded
     com_command: np.ndarray  # commanded CoM velocity (x, y) in world [m/s]
-    normal_force: dict[str, float]
+    normal_force: np.ndarray  # ground normal force on the left and right foot [N], (2,)
 
 
 class BalanceController:
@@ -114,8 +114,15 @@ class BalanceController:
             replace(self.config.resolver, gain_com=g, gain_body=g, gain_sole=g, gain_hand=g),
         )
         self.estimator = KinematicEstimator(robot)
-        self.sensors = sensors
+        self.zmp_estimator = ZmpEstimator(sensors, pattern.config.gravity)
         self.sides = base_limb_sides(pattern.phase)
+        # the stance sole's planned position at each sample (the estimate's anchor)
+        self._stance = np.array(
+            [
+                [*(pattern.left_foot[k] if side == "left" else pattern.right_foot[k])[:2], 0.0]
+                for k, side in enumerate(self.sides)
+            ]
+        )
         self.q_ref = initial_configuration(
             self.resolver, targets_at(pattern, 0, self.sides[0], self.z_c)
         )
@@ -125,6 +132,7 @@ class BalanceController:
             for k in range(pattern.t.shape[0])
         ]
         self.zmp_filtered: np.ndarray | None = None
+        self._zero3 = np.zeros(3)
         tau = self.config.zmp_filter
         self._alpha = 1.0 if tau <= 0 else pattern.dt / (tau + pattern.dt)
 
@@ -133,12 +141,11 @@ class BalanceController:
         pat = self.pattern
         k = min(k, pat.t.shape[0] - 1)
         side = self.sides[k]
-        stance = pat.left_foot[k] if side == "left" else pat.right_foot[k]
-        est = self.estimator.estimate(
-            meas.joints, meas.imu_rotation, side, np.array([stance[0], stance[1], 0.0])
+        est = self.estimator.estimate(meas.joints, meas.imu_rotation, side, self._stance[k])
+        zmp = self.zmp_estimator.measure(
+            meas.forces, meas.torques, est.sole_positions, est.sole_rotations
         )
-        zmp = measured_zmp(meas.wrenches, self.sensors, est.sole_poses, pat.config.gravity)
-        if np.all(np.isfinite(zmp.zmp)):
+        if not math.isnan(zmp.zmp[0]):
             if self.zmp_filtered is None:
                 self.zmp_filtered = zmp.zmp.copy()
             else:
@@ -148,8 +155,6 @@ class BalanceController:
         # resolver's feedback gains are 1/dt, feed-forward zero). This keeps the
         # reference robot on the plan without drift and without lag.
         nxt = self._targets[min(k + 1, pat.t.shape[0] - 1)]
-        if nxt.support != side:
-            nxt = replace(nxt, support=side)
         hands = {}
         if self.config.arm_motion is not None:
             hands = {
@@ -163,11 +168,17 @@ class BalanceController:
             u = self.stabilizer.update(
                 pat.com[k, :2], pat.com_vel[k, :2], pat.zmp[k], est.com[:2], self.zmp_filtered
             )
+            com_velocity = np.array([u[0], u[1], 0.0])
         else:
             u = pat.com_vel[k, :2]
-        tgt = replace(
-            nxt,
-            com_velocity=np.array([u[0], u[1], 0.0]) if stabilize else np.zeros(3),
+            com_velocity = self._zero3
+        tgt = WholeBodyTargets(
+            com=nxt.com,
+            com_velocity=com_velocity,
+            body_rotation=nxt.body_rotation,
+            body_angular_velocity=nxt.body_angular_velocity,
+            soles=nxt.soles,
+            support=side,
             hands=hands,
             horizontal_com_feedback=not stabilize,
         )

@@ -1,7 +1,7 @@
 """State estimation from sensors: measured ZMP (ankle F/T) and CoM (encoders, IMU, stance foot).
 
 Frames: a sole frame sits at the centre of the sole, z up out of the ground.
-Wrenches are (force [N], moment [N m]).
+Wrenches are (force [N], moment [N m]). Per-foot arrays have two rows: left, right.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from zmpwalk.robots.model import RobotModel
 
@@ -28,77 +29,127 @@ class FootSensor:
     """its CoM in the sole frame [m], (3,)"""
 
 
-def ground_wrench_in_sole(
-    force_in_sensor: np.ndarray,
-    torque_in_sensor: np.ndarray,
-    sensor: FootSensor,
-    gravity_in_sole: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Ground reaction on the foot, in the sole frame, about the sole origin.
-
-    The sensor measures the wrench the leg (parent) exerts on the foot (child),
-    about the sensor origin, in the sensor frame (MuJoCo's force/torque sensor
-    convention). Quasi-statically, ground + leg + foot weight = 0.
-    """
-    R, t = sensor.sensor_in_sole.rotation, sensor.sensor_in_sole.translation
-    f_leg = R @ force_in_sensor
-    m_leg = R @ torque_in_sensor + _cross(t, f_leg)
-    f_w = sensor.foot_mass * gravity_in_sole
-    m_w = _cross(sensor.foot_com_in_sole, f_w)
-    return -f_leg - f_w, -m_leg - m_w
-
-
+@njit(cache=True)
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for 3-vectors (numpy's cross costs ~50 us of argument handling per call)."""
     return np.array(
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
     )
 
 
-def cop_in_sole(force: np.ndarray, moment: np.ndarray) -> np.ndarray:
-    """Centre of pressure (x, y) on the sole plane from a wrench about the sole origin [m]."""
-    return np.array([-moment[1] / force[2], moment[0] / force[2]])
+@njit(cache=True)
+def ground_wrench_in_sole(
+    force_in_sensor: np.ndarray,
+    torque_in_sensor: np.ndarray,
+    sensor_rotation: np.ndarray,
+    sensor_position: np.ndarray,
+    foot_mass: float,
+    foot_com: np.ndarray,
+    gravity_in_sole: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ground reaction (force, moment) on the foot, in the sole frame, about the sole origin.
+
+    The sensor (rotation and position in the sole frame) measures the wrench the
+    leg (parent) exerts on the foot (child), about the sensor origin, in the sensor
+    frame (MuJoCo's force/torque sensor convention). Quasi-statically, ground + leg
+    + foot weight = 0; the foot weighs ``foot_mass`` at ``foot_com`` (sole frame).
+    """
+    f_leg = np.zeros(3)
+    m_leg = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            f_leg[i] += sensor_rotation[i, j] * force_in_sensor[j]
+            m_leg[i] += sensor_rotation[i, j] * torque_in_sensor[j]
+    m_leg += _cross(sensor_position, f_leg)
+    f_w = foot_mass * gravity_in_sole
+    m_w = _cross(foot_com, f_w)
+    return -f_leg - f_w, -m_leg - m_w
+
+
+@njit(cache=True)
+def zmp_kernel(
+    forces: np.ndarray,
+    torques: np.ndarray,
+    sensor_rotations: np.ndarray,
+    sensor_positions: np.ndarray,
+    foot_masses: np.ndarray,
+    foot_coms: np.ndarray,
+    sole_positions: np.ndarray,
+    sole_rotations: np.ndarray,
+    gravity: float,
+    min_normal_force: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-foot CoP and the combined ZMP (world x, y) from both feet's F/T readings.
+
+    Rows: left, right. A foot is loaded above ``min_normal_force`` [N]; its CoP on
+    the sole plane is (-m_y / f_z, m_x / f_z) in the sole frame, mapped to world
+    through the sole's pose; the ZMP is the CoPs' mean weighted by normal force
+    (flat ground). Returns (zmp (2,), normal force (2,), CoPs (2, 2)), NaN where
+    nothing is loaded.
+    """
+    zmp = np.zeros(2)
+    fz = np.zeros(2)
+    cops = np.full((2, 2), np.nan)
+    total = 0.0
+    for s in range(2):
+        R = sole_rotations[s]
+        g_sole = np.array([-gravity * R[2, 0], -gravity * R[2, 1], -gravity * R[2, 2]])
+        f, m = ground_wrench_in_sole(
+            forces[s], torques[s], sensor_rotations[s], sensor_positions[s],
+            foot_masses[s], foot_coms[s], g_sole,
+        )  # fmt: skip
+        fz[s] = R[2, 0] * f[0] + R[2, 1] * f[1] + R[2, 2] * f[2]  # world z of the force
+        if fz[s] > min_normal_force:
+            cx, cy = -m[1] / f[2], m[0] / f[2]
+            for a in range(2):
+                cops[s, a] = sole_positions[s, a] + R[a, 0] * cx + R[a, 1] * cy
+                zmp[a] += fz[s] * cops[s, a]
+            total += fz[s]
+    for a in range(2):
+        zmp[a] = zmp[a] / total if total > 0.0 else np.nan
+    return zmp, fz, cops
 
 
 @dataclass(frozen=True)
 class ZmpMeasurement:
-    """Measured ZMP and per-foot loads."""
+    """Measured ZMP and per-foot loads (rows or entries: left, right)."""
 
     zmp: np.ndarray
     """combined ZMP in world (x, y) [m]; NaN if no foot is loaded"""
-    normal_force: dict[str, float]
-    """ground normal force per foot [N]"""
-    cop: dict[str, np.ndarray]
-    """per-foot CoP in world (x, y) [m] (NaN when unloaded)"""
+    normal_force: np.ndarray
+    """ground normal force per foot [N], (2,)"""
+    cop: np.ndarray
+    """per-foot CoP in world (x, y) [m], (2, 2) (NaN when unloaded)"""
 
 
-def measured_zmp(
-    wrenches: dict[str, tuple[np.ndarray, np.ndarray]],
-    sensors: dict[str, FootSensor],
-    sole_poses: dict[str, pin.SE3],
-    gravity: float = 9.81,
-    min_normal_force: float = 10.0,
-) -> ZmpMeasurement:
-    """Per-foot CoP from the ankle F/T sensors, combined into the ZMP (flat ground)."""
-    num = np.zeros(2)
-    total = 0.0
-    fz, cops = {}, {}
-    for side in SIDES:
-        pose = sole_poses[side]
-        R = pose.rotation
-        g_sole = -gravity * R[2]  # world gravity in the sole frame: R' (0, 0, -g)
-        f, m = ground_wrench_in_sole(*wrenches[side], sensors[side], g_sole)
-        f_world_z = float(R[2] @ f)
-        fz[side] = f_world_z
-        if f_world_z > min_normal_force:
-            p = pose.translation[:2] + R[:2, :2] @ cop_in_sole(f, m)
-            cops[side] = p
-            num += f_world_z * p
-            total += f_world_z
-        else:
-            cops[side] = np.full(2, np.nan)
-    zmp = num / total if total > 0 else np.full(2, np.nan)
-    return ZmpMeasurement(zmp=zmp, normal_force=fz, cop=cops)
+class ZmpEstimator:
+    """The ZMP from the two ankle F/T sensors."""
+
+    def __init__(
+        self,
+        sensors: dict[str, FootSensor],
+        gravity: float = 9.81,
+        min_normal_force: float = 10.0,
+    ) -> None:
+        self.gravity = gravity
+        self.min_normal_force = min_normal_force
+        self._R = np.array([sensors[s].sensor_in_sole.rotation for s in SIDES])
+        self._t = np.array([sensors[s].sensor_in_sole.translation for s in SIDES])
+        self._mass = np.array([sensors[s].foot_mass for s in SIDES], dtype=float)
+        self._com = np.array([sensors[s].foot_com_in_sole for s in SIDES], dtype=float)
+
+    def measure(
+        self,
+        forces: np.ndarray,
+        torques: np.ndarray,
+        sole_positions: np.ndarray,
+        sole_rotations: np.ndarray,
+    ) -> ZmpMeasurement:
+        """ZMP from F/T readings (2, 3) in the sensor frames and sole poses in world."""
+        zmp, fz, cop = zmp_kernel(
+            forces, torques, self._R, self._t, self._mass, self._com,
+            sole_positions, sole_rotations, self.gravity, self.min_normal_force,
+        )  # fmt: skip
+        return ZmpMeasurement(zmp=zmp, normal_force=fz, cop=cop)
 
 
 @dataclass(frozen=True)
@@ -107,7 +158,8 @@ class KinematicEstimate:
 
     q: np.ndarray
     com: np.ndarray  # world [m]
-    sole_poses: dict[str, pin.SE3]
+    sole_positions: np.ndarray  # world [m], (2, 3) left, right
+    sole_rotations: np.ndarray  # sole -> world, (2, 3, 3)
 
 
 class KinematicEstimator:
@@ -127,6 +179,7 @@ class KinematicEstimator:
             self.imu_in_base = m.frames[robot.imu_frame_id].placement.rotation
         else:
             self.imu_in_base = np.eye(3)
+        self._sole_ids = [robot.sole_frame_ids[s] for s in SIDES]
 
     def estimate(
         self,
@@ -141,13 +194,18 @@ class KinematicEstimator:
         q[:3] = 0.0
         q[3:7] = pin.Quaternion(R_base).coeffs()
         q[7:] = joints
-        pin.forwardKinematics(m, d, q)
-        fids = self.robot.sole_frame_ids
-        p_rel = pin.updateFramePlacement(m, d, fids[stance]).translation
-        shift = np.asarray(stance_sole_position, dtype=float) - p_rel
+        # kinematics and CoM with the base at the origin; then every point shifts by
+        # the same translation, the one that puts the stance sole where it stands
+        com = pin.centerOfMass(m, d, q)
+        positions = np.empty((2, 3))
+        rotations = np.empty((2, 3, 3))
+        for i, fid in enumerate(self._sole_ids):
+            M = pin.updateFramePlacement(m, d, fid)
+            positions[i] = M.translation
+            rotations[i] = M.rotation
+        shift = stance_sole_position - positions[SIDES.index(stance)]
         q[:3] = shift
-        com = pin.centerOfMass(m, d, q)  # also redoes the kinematics at the shifted base
-        poses = {}
-        for side, fid in fids.items():
-            poses[side] = pin.updateFramePlacement(m, d, fid).copy()
-        return KinematicEstimate(q=q, com=com.copy(), sole_poses=poses)
+        positions += shift
+        return KinematicEstimate(
+            q=q, com=com + shift, sole_positions=positions, sole_rotations=rotations
+        )

@@ -130,11 +130,14 @@ class RobotModel:
 
     # ---------------------------------------------------------------- kinematics
     def update(self, q: np.ndarray) -> None:
-        """Forward kinematics, frame placements, joint Jacobians, CoM and its Jacobian at ``q``."""
+        """Forward kinematics, frame placements, joint Jacobians, CoM and its Jacobian at ``q``.
+
+        ``jacobianCenterOfMass`` runs the kinematics and fills ``data.J`` (the joint
+        Jacobians in world) on the way, so no separate ``computeJointJacobians``.
+        """
         m, d = self.model, self.data
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
         self.Jcom = pin.jacobianCenterOfMass(m, d, q, False)
+        pin.updateFramePlacements(m, d)
 
     @property
     def com(self) -> np.ndarray:

@@ -118,18 +118,12 @@ def read_measurement(mj: MujocoRobot, data: mujoco.MjData) -> Measurement:
     sd = data.sensordata
     q = sd[mj.imu_quat_sensor : mj.imu_quat_sensor + 4]  # w, x, y, z
     R = pin.Quaternion(q[0], q[1], q[2], q[3]).toRotationMatrix()
-    wrenches = {
-        s: (
-            sd[mj.force_sensor[s] : mj.force_sensor[s] + 3].copy(),
-            sd[mj.torque_sensor[s] : mj.torque_sensor[s] + 3].copy(),
-        )
-        for s in SIDES
-    }
     return Measurement(
         t=float(data.time),
         joints=data.qpos[mj.qpos_of_joint].copy(),
         imu_rotation=R,
-        wrenches=wrenches,
+        forces=np.array([sd[mj.force_sensor[s] : mj.force_sensor[s] + 3] for s in SIDES]),
+        torques=np.array([sd[mj.torque_sensor[s] : mj.torque_sensor[s] + 3] for s in SIDES]),
     )
 
 
@@ -192,7 +186,7 @@ def simulate(
         rec["com_estimate"][k] = out.com_estimate
         rec["zmp_measured"][k] = out.zmp_measured
         rec["cop_contact"][k] = contact_cop(mj, data)[0]
-        rec["normal_force"][k] = [out.normal_force["left"], out.normal_force["right"]]
+        rec["normal_force"][k] = out.normal_force
         for j, s in enumerate(SIDES):
             zaxis = data.site_xmat[mj.sole_site[s]].reshape(3, 3)[:, 2]
             rec["foot_tilt"][k, j] = math.acos(max(-1.0, min(1.0, float(zaxis[2]))))
@@ -202,7 +196,7 @@ def simulate(
             )
             for s in SIDES
         }
-        loaded = [s for s in SIDES if out.normal_force[s] > CONTACT_FORCE]
+        loaded = [s for j, s in enumerate(SIDES) if out.normal_force[j] > CONTACT_FORCE]
         if loaded and np.all(np.isfinite(out.zmp_measured)):
             # the support polygon of the feet actually in contact (loaded)
             phase = loaded[0] if len(loaded) == 1 else "double"
