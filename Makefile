@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean clean-cache
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -35,5 +35,9 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python bench/bench_kinematics.py
 	$(BIN)/python bench/bench_simulation.py
 
-clean:
+clean: clean-cache
 	rm -rf $(VENV) out .pytest_cache
+
+# numba's compiled kernels (rebuilt on the next run, ~10 s)
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
