@@ -8,11 +8,14 @@ The walk, stage by stage (each stage a subpackage):
 4. :mod:`zmpwalk.pattern` - the walking pattern (stages 1 to 3 wired)
 """
 
+from zmpwalk import kernel_cache
 from zmpwalk.exceptions import ZmpwalkError
 from zmpwalk.footsteps import Footstep, FootstepPlan, StepTiming
 from zmpwalk.pattern import PatternConfig, WalkingPattern, generate_pattern
 
 __version__ = "0.1.0"
+
+kernel_cache.refresh()  # before any compiled kernel loads its cache
 
 __all__ = [
     "Footstep",
