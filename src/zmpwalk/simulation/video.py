@@ -3,6 +3,11 @@
 Rendering needs an OpenGL context without a display: ``MUJOCO_GL=egl`` (the
 CLI's default) or ``osmesa``. When none can be made, :func:`make_recorder`
 returns None and the caller says so in one line.
+
+During the simulation the recorder only copies the state at the video's frame
+rate; the frames are rendered afterwards, in :meth:`GifRecorder.write`. Rendering
+inside the loop (software OpenGL on a machine without a GPU, ~60 ms a frame, with
+its own threads) slowed the closed loop itself and so its real-time factor.
 """
 
 from __future__ import annotations
@@ -33,21 +38,32 @@ class GifRecorder:
         self.camera.elevation = -15.0
         self.period = 1.0 / fps
         self.next_time = 0.0
-        self.frames: list[np.ndarray] = []
+        self.model = model
+        self.states: list[np.ndarray] = []  # qpos at each frame time
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if data.time + 1e-9 < self.next_time:
             return
         self.next_time += self.period
-        self.renderer.update_scene(data, camera=self.camera)
-        self.frames.append(self.renderer.render().copy())
+        self.states.append(data.qpos.copy())
+
+    def render(self) -> list[np.ndarray]:
+        """The recorded states as RGB frames (height, width, 3)."""
+        data = mujoco.MjData(self.model)
+        frames = []
+        for qpos in self.states:
+            data.qpos[:] = qpos
+            mujoco.mj_forward(self.model, data)
+            self.renderer.update_scene(data, camera=self.camera)
+            frames.append(self.renderer.render().copy())
+        return frames
 
     def write(self, path: Path) -> Path | None:
-        if not self.frames:
+        if not self.states:
             return None
         from PIL import Image
 
-        images = [Image.fromarray(f) for f in self.frames]
+        images = [Image.fromarray(f) for f in self.render()]
         tmp = path.with_name(f".{path.name}.tmp")
         images[0].save(
             tmp,
