@@ -42,6 +42,17 @@ class SolveInfo:
 
 
 @njit(cache=True)
+def _at_b(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A' B for small blocks (A B is ``_at_b(A.T, B)``)."""
+    C = np.zeros((A.shape[1], B.shape[1]))
+    for p in range(A.shape[0]):
+        for i in range(A.shape[1]):
+            for j in range(B.shape[1]):
+                C[i, j] += A[p, i] * B[p, j]
+    return C
+
+
+@njit(cache=True)
 def lu_solve(J: np.ndarray, B: np.ndarray) -> np.ndarray:
     """X of J X = B by Gaussian elimination with partial pivoting (J square, regular)."""
     n = J.shape[0]
@@ -90,62 +101,22 @@ def damped_solve_kernel(
     k = B.shape[1]
     wide = m < n
     r = m if wide else n
-    A = np.zeros((r, r))
-    for i in range(r):
-        for j in range(r):
-            acc = 0.0
-            if wide:
-                for p in range(n):
-                    acc += J[i, p] * J[j, p]
-            else:
-                for p in range(m):
-                    acc += J[p, i] * J[p, j]
-            A[i, j] = acc
-    lam, V = np.linalg.eigh(A)
+    lam, V = np.linalg.eigh(_at_b(J.T, J.T) if wide else _at_b(J, J))  # J J' or J'J
     sigma_min = math.sqrt(max(lam[0], 0.0))
     if sigma_min >= threshold and m == n:
         return lu_solve(J, B), sigma_min, 0.0
     lam2 = 0.0
     if sigma_min < threshold:
         lam2 = (1.0 - (sigma_min / threshold) ** 2) * max_damping * max_damping
-    # rhs in A's space: B (wide) or J'B
-    R = np.zeros((r, k))
-    for i in range(r):
-        for j in range(k):
-            acc = 0.0
-            if wide:
-                acc = B[i, j]
-            else:
-                for p in range(m):
-                    acc += J[p, i] * B[p, j]
-            R[i, j] = acc
-    # Z = V diag(1 / (lam + lam2)) V' R
-    Y = np.zeros((r, k))
+    # X = J' V diag(1 / (lam + lam2)) V' B (wide) or V diag(...) V' J'B
+    Y = _at_b(V, B if wide else _at_b(J, B))
     for i in range(r):
         den = lam[i] + lam2
         inv = 1.0 / den if den > 0.0 else 0.0
         for j in range(k):
-            acc = 0.0
-            for p in range(r):
-                acc += V[p, i] * R[p, j]
-            Y[i, j] = acc * inv
-    Z = np.zeros((r, k))
-    for i in range(r):
-        for j in range(k):
-            acc = 0.0
-            for p in range(r):
-                acc += V[i, p] * Y[p, j]
-            Z[i, j] = acc
-    if not wide:
-        return Z, sigma_min, math.sqrt(lam2)
-    X = np.zeros((n, k))  # J' Z
-    for i in range(n):
-        for j in range(k):
-            acc = 0.0
-            for p in range(m):
-                acc += J[p, i] * Z[p, j]
-            X[i, j] = acc
-    return X, sigma_min, math.sqrt(lam2)
+            Y[i, j] *= inv
+    Z = _at_b(V.T, Y)
+    return (_at_b(J, Z) if wide else Z), sigma_min, math.sqrt(lam2)
 
 
 def damped_solve(J: np.ndarray, b: np.ndarray, damping: Damping) -> tuple[np.ndarray, SolveInfo]:
