@@ -4,7 +4,7 @@ For each direction (x, -x, y, -y), bisection on the impulse of a 0.1 s push on
 the pelvis at t = 1 s during 3 s of standing; 'survived' means the robot did not
 fall. Then compares, for the same pushes (moderate ones and 90 % of the smaller
 limit), the peak ZMP excursion, foot tilt and settling time. Run by hand:
-``.venv/bin/python bench/bench_push.py`` (a few minutes on one core).
+``.venv/bin/python bench/bench_push.py`` (about 30 s on one core).
 """
 
 from __future__ import annotations
