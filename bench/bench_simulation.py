@@ -1,8 +1,9 @@
 """Benchmark: the closed loop on the bundled robot (run by hand: ``make bench``).
 
-- one controller tick (estimation from the sensors, stabilizer, kinematic
-  resolution, integration of the reference): median over a few thousand ticks
-  fed with measurements recorded from a walk;
+- one controller tick (estimation from the sensors, stabilizer, foot damping,
+  kinematic resolution, integration of the reference): median over a few
+  thousand ticks fed with measurements recorded from a walk, with and without
+  the foot damping;
 - the standard walk in closed loop (no video): real-time factor, and the same
   physics alone (MuJoCo stepping with the servo references replayed) in the same run.
 """
@@ -16,6 +17,7 @@ import mujoco
 import numpy as np
 
 from zmpwalk.balance.controller import BalanceController, ControllerConfig
+from zmpwalk.balance.foot_damping import FootDampingGains
 from zmpwalk.footsteps import straight
 from zmpwalk.pattern import PatternConfig, generate_pattern
 from zmpwalk.robots import load_robot
@@ -48,12 +50,18 @@ def main() -> None:
     cl.read_measurement = original
     rtf = statistics.median(r.real_time_factor for r in runs)
 
-    controller = BalanceController(robot, pattern, cl.foot_sensors(mj), ControllerConfig())
-    ticks = []
-    for k, meas in enumerate(recorded):
-        t0 = time.perf_counter()
-        controller.update(k, meas)
-        ticks.append(time.perf_counter() - t0)
+    ticks = {}
+    for label, config in (
+        ("stabilizer + foot damping", ControllerConfig()),
+        ("stabilizer alone", ControllerConfig(foot_damping=FootDampingGains(0.0))),
+    ):
+        controller = BalanceController(robot, pattern, cl.foot_sensors(mj), config)
+        samples = []
+        for k, meas in enumerate(recorded):
+            t0 = time.perf_counter()
+            controller.update(k, meas)
+            samples.append(time.perf_counter() - t0)
+        ticks[label] = statistics.median(samples)
 
     # physics alone: same model, servo targets held at the initial posture, same number of steps
     data = mujoco.MjData(mj.model)
@@ -70,9 +78,8 @@ def main() -> None:
     print(
         f"standard walk, {pattern.t[-1]:.1f} s simulated, physics at 1 kHz, controller at {1 / pattern.dt:.0f} Hz"
     )
-    print(
-        f"controller tick (estimation + stabilizer + resolution) median {statistics.median(ticks) * 1e6:7.1f} us"
-    )
+    for label, median in ticks.items():
+        print(f"controller tick, {label:26s} median {median * 1e6:7.1f} us")
     print(f"closed loop (no video)            real-time factor {rtf:5.1f}x (median of 3 runs)")
     print(f"physics alone, one mj_step a step  real-time factor {physics:5.1f}x")
 

@@ -92,6 +92,7 @@ def test_video_when_rendering_is_available(tmp_path) -> None:
     [
         (["walk", "--k-c", "2"], "k_c: must be > omega_n"),
         (["walk", "--k-p", "5"], "k_p: must be in (0, omega_n)"),
+        (["walk", "--foot-damping", "-1"], "foot-damping: must be a finite number >= 0"),
         (["stand", "--push-impulse", "5"], "push-direction"),
         (["stand", "--push-impulse", "5", "--push-direction", "up"], "push-direction"),
         (["stand", "--duration", "-1"], "duration"),

@@ -113,6 +113,33 @@ def test_stabilizer_tracks_zmp_better_than_playback(walk_logs) -> None:
     assert rms(walk_logs[True]) < 0.045
 
 
+def test_foot_damping_lowers_zmp_error_and_its_ringing(
+    bundled, mj, standard_walk, walk_logs
+) -> None:
+    """The stance ankle's CoP loop against the stabilizer alone, same walk: lower RMS and
+    less of the error's power above 30 Hz (the ringing of the ZMP feedback loop)."""
+    from scipy.signal import welch
+
+    from zmpwalk.balance.foot_damping import FootDampingGains
+
+    without = simulate(
+        standard_walk, bundled, ControllerConfig(foot_damping=FootDampingGains(0.0)), mj=mj
+    )
+    assert not without.fell
+
+    def rms_and_ringing(log):
+        e = log.zmp_measured - log.zmp_ref
+        f, p = welch(np.nan_to_num(e), fs=1.0 / standard_walk.dt, nperseg=256, axis=0)
+        power = p.sum(axis=1)
+        rms = float(np.sqrt(np.nanmean(np.sum(e**2, axis=1))))
+        return rms, float(power[f >= 30.0].sum() / power.sum())
+
+    rms_on, ring_on = rms_and_ringing(walk_logs[True])
+    rms_off, ring_off = rms_and_ringing(without)
+    assert rms_on < 0.9 * rms_off
+    assert ring_on < 0.6 * ring_off
+
+
 @pytest.mark.parametrize("direction", ["x", "-x", "y", "-y"])
 def test_standing_survives_push_of_015_m_per_s(bundled, mj, direction) -> None:
     impulse = 0.15 * bundled.mass  # N s for a 0.15 m/s change of the CoM velocity

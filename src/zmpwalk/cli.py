@@ -300,6 +300,7 @@ _SIM_OPTIONS = [
     click.option("--no-stabilizer", is_flag=True, help="play the pattern back without the CoM/ZMP stabilizer"),
     click.option("--k-c", "k_c", type=float, default=None, help="stabilizer CoM gain k_c [1/s] (> omega_n); default 5"),
     click.option("--k-p", "k_p", type=float, default=None, help="stabilizer ZMP gain k_p [1/s] (0 < k_p < omega_n); default 1"),
+    click.option("--foot-damping", type=float, default=1200.0, show_default=True, help="damping D [N m s/rad] of the stance ankle's CoP loop, with the stabilizer (0: off)"),
     click.option("--push-time", type=float, multiple=True, help="time of a push [s] (repeat for several)"),
     click.option("--push-impulse", type=float, multiple=True, help="impulse of the push [N s]"),
     click.option("--push-direction", type=str, multiple=True, help="direction of the push: x, -x, y or -y (world)"),
@@ -319,6 +320,7 @@ class SimOptions:
     no_stabilizer: bool
     k_c: float | None
     k_p: float | None
+    foot_damping: float
     push_time: tuple[float, ...]
     push_impulse: tuple[float, ...]
     push_direction: tuple[str, ...]
@@ -358,6 +360,7 @@ class SimOptions:
 
     def controller_config(self) -> Any:
         from zmpwalk.balance.controller import ArmMotion, ControllerConfig
+        from zmpwalk.balance.foot_damping import FootDampingGains
         from zmpwalk.balance.stabilizer import StabilizerGains
 
         base = StabilizerGains()
@@ -373,7 +376,11 @@ class SimOptions:
                     "dance-amplitude", f"must be in [0, 0.2] m, got {self.dance_amplitude!r}"
                 )
             arms = ArmMotion(self.dance_amplitude, self.dance_frequency)
-        return ControllerConfig(stabilizer=not self.no_stabilizer, gains=gains, arm_motion=arms)
+        foot = FootDampingGains(damping=self.foot_damping)
+        foot.check()
+        return ControllerConfig(
+            stabilizer=not self.no_stabilizer, gains=gains, foot_damping=foot, arm_motion=arms
+        )
 
 
 def sim_options(command: Callable[..., Any]) -> Callable[..., Any]:
@@ -447,6 +454,12 @@ def run_simulation(
             "k_p": controller.gains.k_p,
             "omega_n": math.sqrt(cfg.gravity / cfg.com_height),
             "zmp_filter_time_constant": controller.zmp_filter,
+            "foot_damping": {
+                "enabled": controller.stabilizer and controller.foot_damping.enabled,
+                "damping": controller.foot_damping.damping,
+                "leak_time": controller.foot_damping.leak_time,
+                "unit": "N m s/rad, s",
+            },
         },
         "physics": {
             "timestep": sim_cfg.timestep,

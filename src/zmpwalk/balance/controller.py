@@ -18,12 +18,14 @@ import numpy as np
 import pinocchio as pin
 
 from zmpwalk.balance.estimation import FootSensor, KinematicEstimator, ZmpEstimator
+from zmpwalk.balance.foot_damping import FootDamping, FootDampingGains
 from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains
 from zmpwalk.kinematics.joint_trajectory import base_limb_sides, initial_configuration, targets_at
 from zmpwalk.kinematics.whole_body import (
     HandTarget,
     KinematicResolver,
     ResolverConfig,
+    SoleTarget,
     WholeBodyTargets,
 )
 from zmpwalk.pattern import WalkingPattern
@@ -74,6 +76,8 @@ class ControllerConfig:
 
     stabilizer: bool = True
     gains: StabilizerGains = field(default_factory=StabilizerGains)
+    foot_damping: FootDampingGains = field(default_factory=FootDampingGains)
+    """the stance ankle's CoP loop (with the stabilizer only; damping 0: off)"""
     resolver: ResolverConfig = field(default_factory=ResolverConfig)
     arm_motion: ArmMotion | None = None
     zmp_filter: float = 0.02
@@ -133,6 +137,7 @@ class BalanceController:
         ]
         self.zmp_filtered: np.ndarray | None = None
         self._zero3 = np.zeros(3)
+        self.foot_damping = FootDamping(self.config.foot_damping, pattern.dt)
         tau = self.config.zmp_filter
         self._alpha = 1.0 if tau <= 0 else pattern.dt / (tau + pattern.dt)
 
@@ -164,6 +169,21 @@ class BalanceController:
                 ).items()
             }
         stabilize = self.config.stabilizer and self.zmp_filtered is not None
+        soles = nxt.soles
+        if stabilize and self.config.foot_damping.enabled:
+            phase = str(pat.phase[k])
+            offsets = self.foot_damping.update(
+                phase if phase in ("left", "right") else None,
+                pat.zmp_ref[k], zmp.cop, zmp.normal_force, est.sole_rotations,
+            )  # fmt: skip
+            soles = dict(soles)
+            for j, name in enumerate(("left", "right")):
+                if offsets[j, 0] or offsets[j, 1]:
+                    t = soles[name]
+                    tilted = FootDamping.tilt(t.rotation, offsets[j, 0], offsets[j, 1])
+                    soles[name] = SoleTarget(
+                        t.position, tilted, t.linear_velocity, t.angular_velocity
+                    )
         if stabilize and self.zmp_filtered is not None:
             u = self.stabilizer.update(
                 pat.com[k, :2], pat.com_vel[k, :2], pat.zmp[k], est.com[:2], self.zmp_filtered
@@ -177,7 +197,7 @@ class BalanceController:
             com_velocity=com_velocity,
             body_rotation=nxt.body_rotation,
             body_angular_velocity=nxt.body_angular_velocity,
-            soles=nxt.soles,
+            soles=soles,
             support=side,
             hands=hands,
             horizontal_com_feedback=not stabilize,

@@ -1,0 +1,105 @@
+"""Foot damping control: the stance foot's CoP tracks the ZMP reference through the ankle.
+
+Past the papers' stabilizer: Kajita et al. 2010 ("Biped walking stabilization based
+on linear inverted pendulum tracking", IROS) close the ankle torque loop with a
+damping controller, theta' = (tau_d - tau) / D - theta / T. Here, in single support,
+the desired ankle moment is the one that puts the stance foot's CoP on the ZMP
+reference, so with f_z the foot's normal force and e = p_ref - p_cop the CoP error
+in the sole's axes (x forward, y left)::
+
+    roll'  = -f_z e_y / D - roll / T
+    pitch' = +f_z e_x / D - pitch / T
+
+(a positive pitch about the sole's y axis presses the toe down and moves the CoP
+forward). The (roll, pitch) offsets tilt the stance sole's target in the kinematic
+reference; the foot stays flat on the ground, so the position servos turn the
+offset into ankle torque. With servos of stiffness k_p the CoP error decays with
+the time constant D / k_p (40 ms for D = 1200 N m s/rad and 3e4 N m/rad); the loop
+rang from D = 600 (20 ms) on the bundled robot. In double support, and for a foot
+in the air, the offsets return to zero with the time constant T.
+
+The CoM/ZMP stabilizer (Choi 2007) acts on the ZMP through the CoM's acceleration,
+slowly and with the delay of the measured-ZMP filter; this loop acts on it through
+the ankle, fast: it damps the 30-100 Hz ringing of the ZMP feedback loop and the
+CoP error within each single support.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from zmpwalk.exceptions import InvalidParameter
+
+SIDES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class FootDampingGains:
+    """Damping D [N m s/rad] (0: off) and the return time constant T [s] of the offsets."""
+
+    damping: float = 1200.0
+    leak_time: float = 1.0
+
+    def check(self) -> None:
+        """Raise :class:`InvalidParameter` for a negative D or a non-positive T."""
+        if not math.isfinite(self.damping) or self.damping < 0:
+            raise InvalidParameter(
+                "foot-damping", f"must be a finite number >= 0 N m s/rad, got {self.damping!r}"
+            )
+        if not math.isfinite(self.leak_time) or self.leak_time <= 0:
+            raise InvalidParameter(
+                "foot-damping-leak", f"must be a finite number > 0 s, got {self.leak_time!r}"
+            )
+
+    @property
+    def enabled(self) -> bool:
+        return self.damping > 0
+
+
+class FootDamping:
+    """The (roll, pitch) offsets of both ankles [rad], integrated once per tick."""
+
+    def __init__(self, gains: FootDampingGains, dt: float) -> None:
+        gains.check()
+        self.gains = gains
+        self.dt = dt
+        self.offsets = np.zeros((2, 2))  # rows left, right: (roll, pitch) [rad]
+
+    def update(
+        self,
+        stance: str | None,
+        zmp_ref: np.ndarray,
+        cop: np.ndarray,
+        normal_force: np.ndarray,
+        sole_rotations: np.ndarray,
+    ) -> np.ndarray:
+        """Advance the offsets by one tick and return them, (2, 2).
+
+        ``stance`` is the single-support foot ('left' or 'right'), None in double
+        support; ``zmp_ref`` (2,) and the per-foot ``cop`` (2, 2) are world (x, y) [m],
+        ``normal_force`` (2,) [N], ``sole_rotations`` (2, 3, 3) sole -> world.
+        """
+        g = self.gains
+        rate = -self.offsets / g.leak_time
+        if stance is not None and g.enabled:
+            j = SIDES.index(stance)
+            fz = float(normal_force[j])
+            if fz > 0.0 and not math.isnan(cop[j, 0]):
+                R = sole_rotations[j]
+                e = zmp_ref - cop[j]
+                e_x = R[0, 0] * e[0] + R[1, 0] * e[1]  # the error in the sole's axes
+                e_y = R[0, 1] * e[0] + R[1, 1] * e[1]
+                rate[j, 0] += -fz * e_y / g.damping
+                rate[j, 1] += fz * e_x / g.damping
+        self.offsets += rate * self.dt
+        return self.offsets
+
+    @staticmethod
+    def tilt(rotation: np.ndarray, roll: float, pitch: float) -> np.ndarray:
+        """A sole rotation (sole -> world) turned by roll about its x, then pitch about its y."""
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        Rx_Ry = np.array([[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])
+        return rotation @ Rx_Ry
