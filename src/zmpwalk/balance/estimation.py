@@ -136,6 +136,10 @@ class ZmpEstimator:
         self._t = np.array([sensors[s].sensor_in_sole.translation for s in SIDES])
         self._mass = np.array([sensors[s].foot_mass for s in SIDES], dtype=float)
         self._com = np.array([sensors[s].foot_com_in_sole for s in SIDES], dtype=float)
+        # compile (or load) the kernel now, not in the first control tick
+        self.measure(
+            np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.array([np.eye(3)] * 2)
+        )
 
     def measure(
         self,
