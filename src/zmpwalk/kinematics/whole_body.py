@@ -380,6 +380,16 @@ class KinematicResolver:
         )
         self._hand_p = np.zeros((len(self.arms), 3))
         self._hand_v = np.zeros((len(self.arms), 3))
+        # compile (or load) the tick kernel now, not in the first control tick
+        robot.update(robot.q_nominal)
+        soles = {
+            side: SoleTarget(*(a.copy() for a in robot.frame_pose(li.frame_id)))
+            for side, li in self.legs.items()
+        }
+        self.compute(
+            robot.q_nominal,
+            WholeBodyTargets(robot.com.copy(), np.zeros(3), R_b.copy(), np.zeros(3), soles, "left"),
+        )
 
     def hand_targets(self) -> dict[str, HandTarget]:
         """Hands held where the nominal posture puts them, in the body frame."""
