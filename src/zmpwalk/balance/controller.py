@@ -25,7 +25,6 @@ from zmpwalk.kinematics.whole_body import (
     HandTarget,
     KinematicResolver,
     ResolverConfig,
-    SoleTarget,
     WholeBodyTargets,
 )
 from zmpwalk.pattern import WalkingPattern
@@ -172,18 +171,11 @@ class BalanceController:
         soles = nxt.soles
         if stabilize and self.config.foot_damping.enabled:
             phase = str(pat.phase[k])
-            offsets = self.foot_damping.update(
+            self.foot_damping.update(
                 phase if phase in ("left", "right") else None,
                 pat.zmp_ref[k], zmp.cop, zmp.normal_force, est.sole_rotations,
             )  # fmt: skip
-            soles = dict(soles)
-            for j, name in enumerate(("left", "right")):
-                if offsets[j, 0] or offsets[j, 1]:
-                    t = soles[name]
-                    tilted = FootDamping.tilt(t.rotation, offsets[j, 0], offsets[j, 1])
-                    soles[name] = SoleTarget(
-                        t.position, tilted, t.linear_velocity, t.angular_velocity
-                    )
+            soles = self.foot_damping.tilt_soles(soles)
         if stabilize and self.zmp_filtered is not None:
             u = self.stabilizer.update(
                 pat.com[k, :2], pat.com_vel[k, :2], pat.zmp[k], est.com[:2], self.zmp_filtered

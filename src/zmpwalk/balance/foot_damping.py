@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from zmpwalk.exceptions import InvalidParameter
+from zmpwalk.kinematics.whole_body import SoleTarget
 
 SIDES = ("left", "right")
 
@@ -96,6 +97,17 @@ class FootDamping:
                 rate[j, 1] += fz * e_x / g.damping
         self.offsets += rate * self.dt
         return self.offsets
+
+    def tilt_soles(self, soles: dict[str, SoleTarget]) -> dict[str, SoleTarget]:
+        """The sole targets with the current offsets applied (feet at zero unchanged)."""
+        out = dict(soles)
+        for j, side in enumerate(SIDES):
+            roll, pitch = self.offsets[j]
+            if roll or pitch:
+                t = soles[side]
+                rotation = self.tilt(t.rotation, float(roll), float(pitch))
+                out[side] = SoleTarget(t.position, rotation, t.linear_velocity, t.angular_velocity)
+        return out
 
     @staticmethod
     def tilt(rotation: np.ndarray, roll: float, pitch: float) -> np.ndarray:
