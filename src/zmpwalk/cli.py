@@ -300,7 +300,7 @@ _SIM_OPTIONS = [
     click.option("--no-stabilizer", is_flag=True, help="play the pattern back without the CoM/ZMP stabilizer"),
     click.option("--k-c", "k_c", type=float, default=None, help="stabilizer CoM gain k_c [1/s] (> omega_n); default 5"),
     click.option("--k-p", "k_p", type=float, default=None, help="stabilizer ZMP gain k_p [1/s] (0 < k_p < omega_n); default 1"),
-    click.option("--foot-damping", type=float, default=1200.0, show_default=True, help="damping D [N m s/rad] of the stance ankle's CoP loop, with the stabilizer (0: off)"),
+    click.option("--foot-damping", type=float, default=1200.0, show_default=True, help="damping D [N m s/rad] of the stance ankle's CoP loop in single support, with the stabilizer (0: off)"),
     click.option("--push-time", type=float, multiple=True, help="time of a push [s] (repeat for several)"),
     click.option("--push-impulse", type=float, multiple=True, help="impulse of the push [N s]"),
     click.option("--push-direction", type=str, multiple=True, help="direction of the push: x, -x, y or -y (world)"),
