@@ -1,0 +1,178 @@
+"""Configuration dataclasses: each field holds its default, unit, bounds and help once.
+
+Every zmpwalk configuration is a frozen dataclass deriving from :class:`Config`,
+with its fields declared through :func:`param`::
+
+    @dataclass(frozen=True)
+    class StabilizerGains(Config):
+        k_c: float = param(5.0, "CoM gain k_c", "1/s", gt=0.0)
+        k_p: float = param(1.0, "ZMP gain k_p", "1/s", gt=0.0)
+
+A config validates itself once, when it is built (``__post_init__``): first the
+bounds of each field, then :meth:`Config.check`, where a class states the
+relations between its fields. An error is an :class:`InvalidParameter` naming the
+Python field (``r_w``, not a command-line flag); the command line maps fields to
+its flags in one place. The command line builds its options, defaults, help and
+choices from this metadata.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from zmpwalk.exceptions import InvalidParameter
+
+META_KEY = "zmpwalk"
+
+
+@dataclass(frozen=True)
+class Param:
+    """Metadata of one configuration field (see :func:`param`)."""
+
+    help: str
+    unit: str = ""
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    choices: tuple[Any, ...] | None = None
+    integer: bool = False
+    flag: str | None = None
+    """command-line flag when it is not ``--field-name`` (e.g. ``--rw`` for ``r_w``)"""
+    cli: bool = True
+    """offered on the command line"""
+
+    def bounds_text(self) -> str:
+        """The bounds in words, e.g. ``> 0`` or ``in [0, 0.2]``."""
+        lo = (
+            f"[{self.ge:g}"
+            if self.ge is not None
+            else f"({self.gt:g}"
+            if self.gt is not None
+            else None
+        )
+        hi = (
+            f"{self.le:g}]"
+            if self.le is not None
+            else f"{self.lt:g})"
+            if self.lt is not None
+            else None
+        )
+        if lo and hi:
+            return f"in {lo}, {hi}"
+        if self.ge is not None:
+            return f">= {self.ge:g}"
+        if self.gt is not None:
+            return f"> {self.gt:g}"
+        if self.le is not None:
+            return f"<= {self.le:g}"
+        if self.lt is not None:
+            return f"< {self.lt:g}"
+        return ""
+
+    def check(self, name: str, value: Any) -> None:
+        """Raise :class:`InvalidParameter` unless ``value`` meets this field's bounds."""
+        if self.choices is not None:
+            if value not in self.choices:
+                raise InvalidParameter(
+                    name, f"must be one of {', '.join(map(str, self.choices))}; got {value!r}"
+                )
+            return
+        if (
+            value is None
+            or isinstance(value, (str, tuple, list, dict))
+            or dataclasses.is_dataclass(value)
+        ):
+            return
+        if isinstance(value, bool):
+            return
+        if self.integer and (not isinstance(value, int) or isinstance(value, bool)):
+            if not (isinstance(value, float) and value.is_integer()):
+                raise InvalidParameter(name, f"must be an integer, got {value!r}")
+        if not isinstance(value, (int, float)):
+            return
+        if not math.isfinite(value):
+            raise InvalidParameter(name, f"must be a finite number, got {value!r}")
+        unit = f" [{self.unit}]" if self.unit else ""
+        broken = (
+            (self.gt is not None and not value > self.gt)
+            or (self.ge is not None and not value >= self.ge)
+            or (self.lt is not None and not value < self.lt)
+            or (self.le is not None and not value <= self.le)
+        )
+        if broken:
+            raise InvalidParameter(name, f"must be {self.bounds_text()}{unit}, got {value:g}")
+
+
+def param(
+    default: Any = dataclasses.MISSING,
+    help: str = "",
+    unit: str = "",
+    *,
+    default_factory: Any = dataclasses.MISSING,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    choices: tuple[Any, ...] | None = None,
+    integer: bool = False,
+    flag: str | None = None,
+    cli: bool = True,
+) -> Any:
+    """A dataclass field with its help, unit [SI] and bounds (checked by :class:`Config`)."""
+    meta = {
+        META_KEY: Param(
+            help=help, unit=unit, gt=gt, ge=ge, lt=lt, le=le, choices=choices,
+            integer=integer, flag=flag, cli=cli,
+        )
+    }  # fmt: skip
+    if default_factory is not dataclasses.MISSING:
+        return dataclasses.field(default_factory=default_factory, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def field_param(f: dataclasses.Field[Any]) -> Param | None:
+    """The :class:`Param` of a dataclass field, or None for a plain field."""
+    meta = f.metadata.get(META_KEY)
+    return meta if isinstance(meta, Param) else None
+
+
+def params(cls: type) -> Iterator[tuple[dataclasses.Field[Any], Param]]:
+    """The fields of a config class that carry a :class:`Param`, in declaration order."""
+    for f in dataclasses.fields(cls):
+        p = field_param(f)
+        if p is not None:
+            yield f, p
+
+
+def default_of(cls: type, name: str) -> Any:
+    """The default value of field ``name`` of config class ``cls``."""
+    for f in dataclasses.fields(cls):
+        if f.name == name:
+            if f.default is not dataclasses.MISSING:
+                return f.default
+            if f.default_factory is not dataclasses.MISSING:
+                return f.default_factory()
+            break
+    raise KeyError(f"{cls.__name__} has no field {name!r} with a default")
+
+
+@dataclass(frozen=True)
+class Config:
+    """Base of zmpwalk's configuration dataclasses: validated once, when built."""
+
+    def __post_init__(self) -> None:
+        for f, p in params(type(self)):
+            p.check(f.name, getattr(self, f.name))
+        self.check()
+
+    def check(self) -> None:
+        """Relations between fields (override); raise :class:`InvalidParameter`."""
+
+    def replace(self, **changes: Any) -> Any:
+        """A copy with ``changes`` applied, validated again."""
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,24 @@
+"""Planar (ground-plane) geometry: yaw rotations and angle wrapping, written once."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def wrap_angle(angle: float) -> float:
+    """``angle`` [rad] wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def yaw_rotation(yaw: float) -> np.ndarray:
+    """Rotation by ``yaw`` [rad] about z in the plane, shape (2, 2)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def yaw_rotation_3d(yaw: float) -> np.ndarray:
+    """Rotation by ``yaw`` [rad] about z, shape (3, 3)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
