@@ -90,9 +90,8 @@ class Param:
             return
         if isinstance(value, bool):
             return
-        if self.integer and (not isinstance(value, int) or isinstance(value, bool)):
-            if not (isinstance(value, float) and value.is_integer()):
-                raise InvalidParameter(name, f"must be an integer, got {value!r}")
+        if self.integer and not isinstance(value, int) and not float(value).is_integer():
+            raise InvalidParameter(name, f"must be an integer, got {value!r}")
         if not isinstance(value, (int, float)):
             return
         if not math.isfinite(value):
