@@ -62,7 +62,7 @@ def test_zero_steady_state_error_on_step(controller: PreviewController) -> None:
 
 
 def test_offline_equals_online_loop(controller: PreviewController) -> None:
-    g = sample_gait(straight(6, 0.25, 0.2))
+    g = sample_gait(straight(6, 0.25, 0.2), 0.005)
     for com0 in (None, np.array([0.02, -0.01])):
         fast = controller.track(g.zmp_ref, com0)
         slow = controller.track_loop(g.zmp_ref, com0)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import StepTiming, arc, straight
 from zmpwalk.footsteps.footstep import SoleShape
 from zmpwalk.reference import (
@@ -19,7 +20,7 @@ from zmpwalk.reference import (
 def test_zmp_reference_phases_and_values() -> None:
     timing = StepTiming(0.7, 0.1, 1.0, 1.0)
     plan = straight(4, 0.2, 0.2, timing)
-    g = sample_gait(plan, GaitConfig(dt=0.005))
+    g = sample_gait(plan, 0.005)
     steps = plan.footsteps
     # standing at start: midpoint of the feet
     np.testing.assert_allclose(g.zmp_ref[g.t < 1.0], 0.0, atol=1e-12)
@@ -43,7 +44,7 @@ def test_zmp_reference_phases_and_values() -> None:
 def test_zmp_offset_in_sole_honours_yaw_and_side() -> None:
     plan = arc(3, 0.1, 0.2, math.radians(20))
     off = (0.02, 0.01)
-    g = sample_gait(plan, GaitConfig(zmp_offset_in_sole=off))
+    g = sample_gait(plan, 0.005, GaitConfig(zmp_offset_in_sole=off))
     # take the middle of the second single support
     k = round((1.0 + 0.8 + 0.1 + 0.35) / 0.005)
     stance = plan.footsteps[2]
@@ -81,7 +82,7 @@ def test_swing_yaw_takes_shortest_way() -> None:
 
 def test_feet_stay_put_while_in_support() -> None:
     plan = straight(4, 0.2, 0.2)
-    g = sample_gait(plan)
+    g = sample_gait(plan, 0.005)
     for side, pose in (("left", g.left_foot), ("right", g.right_foot)):
         support = g.phase == side
         assert np.all(pose[support, 2] == 0.0)
@@ -101,3 +102,24 @@ def test_support_polygon() -> None:
     double = support_polygon(left, right, "double", sole)
     assert signed_distance_inside(np.array([0.0, 0.0]), double) == pytest.approx(0.1)
     assert len(double) == 4
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"step_height": -0.01}, "step_height"),
+        ({"step_height": math.nan}, "step_height"),
+        ({"zmp_offset_in_sole": (0.0, math.inf)}, "zmp_offset_in_sole"),
+        ({"zmp_offset_in_sole": (0.0,)}, "zmp_offset_in_sole"),
+    ],
+)
+def test_gait_config_is_validated_when_built(kwargs: dict, field: str) -> None:
+    with pytest.raises(InvalidParameter) as info:
+        GaitConfig(**kwargs)
+    assert info.value.field == field
+
+
+def test_sample_gait_needs_a_positive_period() -> None:
+    with pytest.raises(InvalidParameter) as info:
+        sample_gait(straight(2, 0.2, 0.2), 0.0)
+    assert info.value.field == "dt"

@@ -13,12 +13,15 @@ The ZMP point of a sole is its centre plus ``zmp_offset_in_sole`` (sole frame).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from zmpwalk.exceptions import InvalidParameter, check_nonnegative, check_positive
-from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, SoleShape
+from zmpwalk.config import Config, param
+from zmpwalk.constants import Side
+from zmpwalk.exceptions import InvalidParameter, check_positive
+from zmpwalk.footsteps.footstep import Footstep, FootstepPlan
 from zmpwalk.reference.swing_foot import SwingSegment
 
 PHASES = ("double", "left", "right")
@@ -26,23 +29,23 @@ PHASES = ("double", "left", "right")
 
 
 @dataclass(frozen=True)
-class GaitConfig:
-    """Settings of the gait sampling."""
+class GaitConfig(Config):
+    """Settings of the gait sampling (the sample period belongs to the pattern)."""
 
-    dt: float = 0.005
-    """sample period [s]"""
-    step_height: float = 0.05
-    """swing-foot apex height above the ground [m]"""
-    zmp_offset_in_sole: tuple[float, float] = (0.0, 0.0)
-    """ZMP reference point in the sole frame (x forward, y left) [m]; y is mirrored for the right foot"""
-    sole: SoleShape = field(default_factory=SoleShape)
+    step_height: float = param(0.05, "swing-foot apex height above the ground", "m", ge=0.0)
+    zmp_offset_in_sole: tuple[float, float] = param(
+        (0.0, 0.0),
+        "ZMP reference point in the sole frame (x forward, y left); y is mirrored for the right foot",
+        "m",
+    )
 
-    def validate(self) -> None:
-        check_positive("dt", self.dt)
-        check_nonnegative("step_height", self.step_height)
-        for v in self.zmp_offset_in_sole:
-            if not np.isfinite(v):
-                raise InvalidParameter("zmp_offset_in_sole", f"must be finite, got {v!r}")
+    def check(self) -> None:
+        off = self.zmp_offset_in_sole
+        if not isinstance(off, (tuple, list)) or len(off) != 2:
+            raise InvalidParameter("zmp_offset_in_sole", f"must be a pair (x, y), got {off!r}")
+        for v in off:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InvalidParameter("zmp_offset_in_sole", f"must be finite numbers, got {off!r}")
 
 
 @dataclass(frozen=True)
@@ -77,57 +80,74 @@ def zmp_point(step: Footstep, config: GaitConfig) -> np.ndarray:
     return step.point_in_world(np.array([ox, oy]))
 
 
-def sample_gait(plan: FootstepPlan, config: GaitConfig | None = None) -> GaitSamples:
-    """Sample the ZMP reference, feet and phases of ``plan`` at ``config.dt``."""
+def sample_gait(plan: FootstepPlan, dt: float, config: GaitConfig | None = None) -> GaitSamples:
+    """Sample the ZMP reference, feet and phases of ``plan`` at period ``dt`` [s].
+
+    Each phase fills its own index range of the time axis (``t[k] >= t_0`` from the
+    first k found by bisection), so the cost is linear in the number of samples.
+    """
+    dt = check_positive("dt", dt)
     cfg = config or GaitConfig()
-    cfg.validate()
     timing = plan.timing
     steps = plan.footsteps
     t_ss, t_ds = timing.single_support, timing.double_support
     total = timing.initial_standing + plan.n_steps * (t_ds + t_ss) + t_ds + timing.final_standing
-    n = round(total / cfg.dt) + 1
-    t = np.arange(n) * cfg.dt
+    n = round(total / dt) + 1
+    t = np.arange(n) * dt
+
+    def first(t_start: float) -> int:
+        """First sample index k with t[k] >= t_start."""
+        return int(np.searchsorted(t, t_start, side="left"))
 
     feet = {steps[0].side: steps[0], steps[1].side: steps[1]}
-    pose = {s: np.tile([f.x, f.y, 0.0, f.yaw], (n, 1)) for s, f in feet.items()}
+    pose = {s: np.empty((n, 4)) for s in feet}
     vel = {s: np.zeros((n, 4)) for s in feet}
-    phase = np.full(n, "double", dtype=object)
+    held_from = dict.fromkeys(feet, 0)  # a foot rests at feet[side] from this index on
+    phase = np.full(n, "double", dtype="<U6")
     zmp_ref = np.empty((n, 2))
+
+    def hold(side: Side, until: int) -> None:
+        f = feet[side]
+        pose[side][held_from[side] : until] = (f.x, f.y, 0.0, f.yaw)
+
+    def transfer(lo: int, hi: int, t0: float, start: np.ndarray, target: np.ndarray) -> None:
+        a = ((t[lo:hi] - t0) / t_ds)[:, None]
+        zmp_ref[lo:hi] = (1.0 - a) * start + a * target
 
     def midpoint() -> np.ndarray:
         return 0.5 * (zmp_point(feet["left"], cfg) + zmp_point(feet["right"], cfg))
 
     zmp_now = midpoint()
     t0 = timing.initial_standing
-    zmp_ref[t < t0] = zmp_now
+    lo = first(t0)
+    zmp_ref[:lo] = zmp_now
     for i in range(2, len(steps)):
         new = steps[i]
         stance = feet["left" if new.side == "right" else "right"]
         target = zmp_point(stance, cfg)
-        # double-support transfer
-        m = (t >= t0) & (t < t0 + t_ds)
-        a = ((t[m] - t0) / t_ds)[:, None]
-        zmp_ref[m] = (1.0 - a) * zmp_now + a * target
+        # double-support transfer on [t0, t0 + t_ds)
+        hi = first(t0 + t_ds)
+        transfer(lo, hi, t0, zmp_now, target)
         t0 += t_ds
-        # single support on `stance`, swing `new.side`
-        m = (t >= t0) & (t < t0 + t_ss)
-        zmp_ref[m] = target
-        phase[m] = stance.side
+        # single support on `stance` over [t0, t0 + t_ss), swing `new.side`
+        lo, hi = hi, first(t0 + t_ss)
+        zmp_ref[lo:hi] = target
+        phase[lo:hi] = stance.side
         old = feet[new.side]
+        hold(new.side, lo)
         seg = SwingSegment((old.x, old.y, old.yaw), (new.x, new.y, new.yaw), t_ss, cfg.step_height)
-        p, v = seg.sample(t[m] - t0)
-        pose[new.side][m] = p
-        vel[new.side][m] = v
-        after = t >= t0 + t_ss
-        pose[new.side][after] = [new.x, new.y, 0.0, new.yaw]
+        pose[new.side][lo:hi], vel[new.side][lo:hi] = seg.sample(t[lo:hi] - t0)
         feet[new.side] = new
+        held_from[new.side] = hi
         zmp_now = target
         t0 += t_ss
+        lo = hi
     target = midpoint()
-    m = (t >= t0) & (t < t0 + t_ds)
-    a = ((t[m] - t0) / t_ds)[:, None]
-    zmp_ref[m] = (1.0 - a) * zmp_now + a * target
-    zmp_ref[t >= t0 + t_ds] = target
+    hi = first(t0 + t_ds)
+    transfer(lo, hi, t0, zmp_now, target)
+    zmp_ref[hi:] = target
+    for side in feet:
+        hold(side, n)
     return GaitSamples(
         t=t,
         zmp_ref=zmp_ref,
@@ -135,5 +155,5 @@ def sample_gait(plan: FootstepPlan, config: GaitConfig | None = None) -> GaitSam
         right_foot=pose["right"],
         left_foot_vel=vel["left"],
         right_foot_vel=vel["right"],
-        phase=phase.astype(str),
+        phase=phase,
     )
