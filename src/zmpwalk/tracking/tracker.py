@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import eig
-from scipy.signal import fftconvolve, sosfilt, zpk2sos
+from numba import njit
+from scipy.signal import fftconvolve
 
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.tracking.cart_table import AugmentedModel
@@ -69,15 +69,6 @@ class LinearZmpTracker:
     def __init__(self, model: AugmentedModel, gains: TrackingGains) -> None:
         self.model = model
         self.gains = gains
-        A, B = model.A, model.B
-        self._A_cl = A - B @ gains.K[None, :]  # (4, 4)
-        # Transfer functions from the preview term f and the reference increment w
-        # to du, for the offline filter: du = T_f(z) f + T_w(z) w.
-        # Offline filter: the closed loop as two SISO filters, du = T_f(z) f + T_w(z) w,
-        # in second-order sections built from poles and zeros (well conditioned even
-        # where A_cl is nearly defective: the preview loop has a near-double pole).
-        self._sos_f = _siso_sections(self._A_cl, B[:, 0], -gains.K, 1.0)
-        self._sos_w = _siso_sections(self._A_cl, model.B_p[:, 0], -gains.K, 0.0)
         self._Am = model.plant.A
         self._Bm = model.plant.B[:, 0]
         self._Cm = model.plant.C[0]
@@ -148,40 +139,29 @@ class LinearZmpTracker:
 
         The CoM starts at ``com0`` (default ``zmp_ref[0]``) with zero velocity and
         acceleration; the reference is held at its last value beyond the end.
-        The closed loop runs as two IIR filters in second-order sections
-        (``scipy.signal.sosfilt``) driven by the preview term and the reference increments, the plant as exact
-        cumulative sums; equal to :meth:`track_loop` up to round-off.
+        The preview term ``-sum_j G_j dp_r(k+j)`` of every sample comes from one FFT
+        convolution of the reference increments; the closed loop itself (feedback on
+        the exact state, then the plant) runs sample by sample in compiled code, so
+        round-off does not accumulate with the length of the walk: equal to
+        :meth:`track_loop` up to round-off at any length.
         """
         ref = self._check_ref(zmp_ref)
         n = ref.shape[0]
         nl = self.gains.preview_length
         start = ref[0] if com0 is None else np.asarray(com0, dtype=float)
         ext = np.vstack([ref, np.repeat(ref[-1:], nl, axis=0)])
-        # w[i] = dp_r(i), i = 0..n+nl-1, with w[0] = -e(0): an initial error is the
-        # response to a reference step one sample before the start, from rest.
-        w = np.empty((n + nl, 2))
-        w[0] = ref[0] - start
-        w[1:] = ext[1:] - ext[:-1]
-        # f(k) = -sum_{j=1..nl} G_j dp_r(k+j) for k = 0..n-1, and f(-1) = 0
-        f = np.zeros((n + 1, 2))
-        f[1:] = -fftconvolve(w[1:], self.gains.G[::-1, None], mode="valid", axes=0)[:n]
-        du = _apply_sections(self._sos_f, f) + _apply_sections(self._sos_w, w[: n + 1])
-        u = np.cumsum(du[1:], axis=0)  # jerk u(k), k = 0..n-1
-        dt = self.model.plant.dt
-        acc = np.empty((n, 2))
-        acc[0] = 0.0
-        acc[1:] = dt * np.cumsum(u[:-1], axis=0)
-        vel = np.empty((n, 2))
-        vel[0] = 0.0
-        vel[1:] = np.cumsum(dt * acc[:-1] + 0.5 * dt**2 * u[:-1], axis=0)
-        pos = np.empty((n, 2))
-        pos[0] = start
-        pos[1:] = start + np.cumsum(
-            dt * vel[:-1] + 0.5 * dt**2 * acc[:-1] + dt**3 / 6.0 * u[:-1], axis=0
-        )
-        state = np.stack([pos, vel, acc], axis=1)
-        zmp = pos + self._Cm[2] * acc
-        return TrackedTrajectory(state=state, jerk=u, zmp=zmp)
+        # dp_r(i) = p_r(i) - p_r(i-1), i = 1..n+nl-1;
+        # preview(k) = -sum_{j=1..nl} G_j dp_r(k+j), k = 0..n-1
+        dp = ext[1:] - ext[:-1]
+        preview = -fftconvolve(dp, self.gains.G[::-1, None], mode="valid", axes=0)[:n]
+        state = np.empty((n, 3, 2))
+        jerk = np.empty((n, 2))
+        _closed_loop(
+            np.ascontiguousarray(preview), ref, np.broadcast_to(start, (2,)).astype(float),
+            self._Am, self._Bm, self._Cm, self._K_dx, self._K_e, state, jerk,
+        )  # fmt: skip
+        zmp = state[:, 0] + self._Cm[2] * state[:, 2]
+        return TrackedTrajectory(state=state, jerk=jerk, zmp=zmp)
 
     def track_loop(self, zmp_ref: np.ndarray, com0: np.ndarray | None = None) -> TrackedTrajectory:
         """Reference implementation of :meth:`track`: one :meth:`update` per sample."""
@@ -217,30 +197,41 @@ class LinearZmpTracker:
         )
 
 
-def _siso_sections(A: np.ndarray, b: np.ndarray, c: np.ndarray, d: float) -> tuple[np.ndarray, int]:
-    """Second-order sections and input delay [samples] of c (zI - A)^-1 b + d.
+@njit(cache=True)
+def _closed_loop(
+    preview: np.ndarray,
+    zmp_ref: np.ndarray,
+    com0: np.ndarray,
+    A_m: np.ndarray,
+    B_m: np.ndarray,
+    C_m: np.ndarray,
+    K_dx: np.ndarray,
+    K_e: float,
+    state: np.ndarray,
+    jerk: np.ndarray,
+) -> None:
+    """The incremental tracking law and the cart-table plant, one sample at a time.
 
-    Zeros are the finite generalised eigenvalues of the Rosenbrock pencil, the
-    gain is matched at z = 2; ``zpk2sos`` pads missing zeros at the origin, so the
-    relative degree is returned as a delay to apply.
+    Per axis a (world x, y) and sample k, from rest at ``com0`` (2,) [m]::
+
+        du(k) = preview(k) - K_dx dx_m(k) - K_e (C_m x_m(k) - p_r(k)),  u(k) = u(k-1) + du(k)
+        x_m(k+1) = A_m x_m(k) + B_m u(k)
+
+    ``preview`` (N, 2) holds -sum_j G_j dp_r(k+j) [m], ``zmp_ref`` (N, 2) p_r(k) [m].
+    Fills ``state`` (N, 3, 2) with x_m(k) = [c, c', c''] and ``jerk`` (N, 2) with u(k).
     """
-    n = A.shape[0]
-    M = np.block([[A, b[:, None]], [c[None, :], np.array([[d]])]])
-    N = np.zeros((n + 1, n + 1))
-    N[:n, :n] = np.eye(n)
-    zeros = eig(M, N, right=False)
-    zeros = zeros[np.isfinite(zeros) & (np.abs(zeros) < 1e8)]
-    poles = np.linalg.eigvals(A)
-    z0 = 2.0
-    value = float(c @ np.linalg.solve(z0 * np.eye(n) - A, b) + d)
-    gain = value / float(np.real(np.prod(z0 - zeros) / np.prod(z0 - poles)))
-    return zpk2sos(zeros, poles, gain), poles.shape[0] - zeros.shape[0]
-
-
-def _apply_sections(sections: tuple[np.ndarray, int], x: np.ndarray) -> np.ndarray:
-    """Filter ``x`` (n, ...) along axis 0 with zero initial state."""
-    sos, delay = sections
-    y = np.zeros_like(x)
-    if delay < x.shape[0]:
-        y[delay:] = sosfilt(sos, x[: x.shape[0] - delay], axis=0)
-    return y
+    n = zmp_ref.shape[0]
+    for a in range(2):
+        x0, x1, x2 = com0[a], 0.0, 0.0
+        d0, d1, d2 = 0.0, 0.0, 0.0
+        u = 0.0
+        for k in range(n):
+            state[k, 0, a], state[k, 1, a], state[k, 2, a] = x0, x1, x2
+            e = C_m[0] * x0 + C_m[1] * x1 + C_m[2] * x2 - zmp_ref[k, a]
+            u += preview[k, a] - (K_dx[0] * d0 + K_dx[1] * d1 + K_dx[2] * d2) - K_e * e
+            jerk[k, a] = u
+            y0 = A_m[0, 0] * x0 + A_m[0, 1] * x1 + A_m[0, 2] * x2 + B_m[0] * u
+            y1 = A_m[1, 0] * x0 + A_m[1, 1] * x1 + A_m[1, 2] * x2 + B_m[1] * u
+            y2 = A_m[2, 0] * x0 + A_m[2, 1] * x1 + A_m[2, 2] * x2 + B_m[2] * u
+            d0, d1, d2 = y0 - x0, y1 - x1, y2 - x2
+            x0, x1, x2 = y0, y1, y2
