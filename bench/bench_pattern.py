@@ -7,7 +7,11 @@ Times, on the standard walk (10 steps of 0.2 m, width 0.2 m, 0.7 s single and
   velocity and acceleration at every sample);
 - the same with a straightforward per-sample Python loop (``track_loop``);
 - one online tick (``update``);
-- Drake's ``ZmpPlanner`` (plan + sampling at 5 ms) where ``pydrake`` imports.
+- Drake's ``ZmpPlanner`` (plan + sampling at 5 ms) where ``pydrake`` imports;
+- long walks: the whole ``generate_pattern`` (plan checks, gait sampling, gains,
+  tracking) for 10 and 1000 steps, the max |model ZMP - reference| per fifth of
+  the walk and the time per sample (a long walk should be as exact, and as fast
+  per sample, as a short one).
 
 Reports medians and ratios measured in the same run.
 """
@@ -22,6 +26,7 @@ from collections.abc import Callable
 import numpy as np
 
 from zmpwalk.footsteps import straight
+from zmpwalk.pattern import PatternConfig, generate_pattern
 from zmpwalk.reference import sample_gait
 from zmpwalk.tracking import PreviewController
 
@@ -67,7 +72,7 @@ def drake_planner(zmp_ref: np.ndarray, dt: float, z_c: float) -> Callable[[], ob
 
 def main() -> None:
     plan = straight(10, 0.2, 0.2)
-    gait = sample_gait(plan)
+    gait = sample_gait(plan, 0.005)
     ctrl = PreviewController()
     ref = gait.zmp_ref
     n = ref.shape[0]
@@ -97,6 +102,26 @@ def main() -> None:
     else:
         print("Drake ZmpPlanner             not installed (pip install drake to compare)")
     print(f"online tick (update)         median {t_tick * 1e6:8.2f} us")
+    long_walks()
+
+
+def long_walks() -> None:
+    """generate_pattern on 10 and 1000 steps: error per fifth, time per sample."""
+    cfg = PatternConfig(com_height=0.8)
+    per_sample = {}
+    for n_steps, repeat in ((10, 41), (1000, 7)):
+        plan = straight(n_steps, 0.2, 0.2)
+        pattern = generate_pattern(plan, cfg)
+        n = pattern.t.shape[0]
+        err = np.abs(pattern.zmp - pattern.zmp_ref).max(axis=1)
+        fifths = " ".join(f"{part.max() * 1e3:6.2f}" for part in np.array_split(err, 5))
+        t = median_time(lambda plan=plan: generate_pattern(plan, cfg), repeat=repeat)
+        per_sample[n_steps] = t / n
+        print(
+            f"generate_pattern {n_steps:4d} steps {n:6d} samples  median {t * 1e3:8.2f} ms"
+            f"  {t / n * 1e6:5.2f} us/sample  max |zmp - ref| per fifth [mm] {fifths}"
+        )
+    print(f"time per sample, 1000 / 10 steps: {per_sample[1000] / per_sample[10]:.2f}x")
 
 
 if __name__ == "__main__":
