@@ -1,0 +1,1 @@
+"""Replay of recorded runs: the scene of an instant, its robot geometry, a viser viewer."""
