@@ -1,0 +1,88 @@
+"""The replay viewer: a real viser server on a free port, driven by a recorded walk."""
+
+from __future__ import annotations
+
+import csv
+import json
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+from browser import recorded_walk
+
+pytest.importorskip("viser", reason="viser is not installed (pip install viser)")
+
+
+def _rows(path: Path) -> tuple[list[str], np.ndarray]:
+    with open(path, encoding="utf-8", newline="") as fh:
+        reader = csv.reader(fh)
+        header = next(reader)
+        rows = [[float(v) for v in row] for row in reader if row]
+    return header, np.array(rows)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return recorded_walk(tmp_path_factory)
+
+
+def test_viewer_serves_and_poses_the_robot_as_joints_csv(run_dir: Path) -> None:
+    from zmpwalk.viewer import serve_replay
+
+    header, joints = _rows(run_dir / "joints.csv")
+    sim_header, sim = _rows(run_dir / "sim.csv")
+    viewer = serve_replay(run_dir, port=0, open_browser=False)
+    try:
+        assert viewer.port > 0 and viewer.host == "127.0.0.1"
+        with urllib.request.urlopen(viewer.url, timeout=10) as resp:
+            assert resp.status == 200
+            assert b"<html" in resp.read(4096).lower()
+        assert viewer.scene.urdf is not None  # the robot drawn from its URDF
+        poses = []
+        for k in (joints.shape[0] // 3, (2 * joints.shape[0]) // 3):
+            row = dict(zip(header, joints[k], strict=True))
+            shown = viewer.set_time(row["t"])
+            assert shown == pytest.approx(row["t"])
+            position, wxyz = viewer.scene.base_pose()
+            np.testing.assert_allclose(
+                position, [row["base_x"], row["base_y"], row["base_z"]], atol=1e-9
+            )
+            np.testing.assert_allclose(
+                wxyz, [row["base_qw"], row["base_qx"], row["base_qy"], row["base_qz"]], atol=1e-9
+            )
+            values = viewer.scene.joint_values()
+            names = header[8:]
+            assert set(values) == set(names)
+            np.testing.assert_allclose([values[n] for n in names], joints[k, 8:], atol=1e-9)
+            # the ZMP reference marker sits at sim.csv's reference of the same instant
+            s = dict(zip(sim_header, sim[int(np.searchsorted(sim[:, 0], row["t"]))], strict=True))
+            np.testing.assert_allclose(
+                viewer.scene._zmp_ref.position, [s["zmp_ref_x"], s["zmp_ref_y"], 0.0], atol=1e-9
+            )
+            poses.append(joints[k, 8:])
+        assert np.max(np.abs(poses[0] - poses[1])) > 0.05  # the legs moved between the two
+    finally:
+        viewer.close()
+
+
+def test_replay_without_simulation_or_robot(tmp_path: Path, run_dir: Path) -> None:
+    """A plan without joints.csv: the scene draws the feet, CoM and ZMP, no robot."""
+    from zmpwalk.viewer import RecordedRun, ReplayViewer
+
+    for name in ("trajectory.csv", "summary.json"):
+        (tmp_path / name).write_bytes((run_dir / name).read_bytes())
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary.pop("simulation")
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    run = RecordedRun(tmp_path)
+    assert run.robot is None and run.sim is None
+    viewer = ReplayViewer(run, port=0)
+    try:
+        viewer.set_time(1.5)
+        assert viewer.robot_configuration() is None
+        frame = viewer.scene.last_frame
+        assert frame is not None and frame.support is not None
+        np.testing.assert_allclose(viewer.scene._com.position, frame.com, atol=1e-9)
+    finally:
+        viewer.close()
