@@ -381,3 +381,13 @@ def test_non_finite_configuration_is_a_kinematics_error(bundled) -> None:
     q[10] = np.nan
     with pytest.raises(KinematicsError, match="jacobian"):
         res.compute(q, tgt)
+
+
+@pytest.mark.parametrize("field", ["gain_com", "gain_body", "gain_sole", "gain_hand"])
+@pytest.mark.parametrize("value", [-1.0, float("nan"), float("inf")])
+def test_resolver_config_refuses_bad_gains_when_built(field, value) -> None:
+    from zmpwalk.exceptions import InvalidParameter
+
+    with pytest.raises(InvalidParameter) as info:
+        ResolverConfig(**{field: value})
+    assert info.value.field == field
