@@ -47,11 +47,13 @@ class ReplayViewer:
         self._play = gui.add_button("Play")
         self._speed = gui.add_dropdown("speed", SPEEDS, initial_value="1")
         self._follow = gui.add_checkbox("camera follows", initial_value=True)
+        self._show_robot = gui.add_checkbox("show robot", initial_value=True)
         gui.add_markdown(self._summary_text())
         self._slider.on_update(self._on_slider)
         self._play.on_click(lambda _: self.toggle_play())
         self._speed.on_update(lambda _: setattr(self, "speed", float(self._speed.value)))
         self._follow.on_update(lambda _: setattr(self.scene, "follow", bool(self._follow.value)))
+        self._show_robot.on_update(lambda _: self._set_show_robot(bool(self._show_robot.value)))
         self.server.on_client_connect(self.scene.point_camera)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name="zmpwalk-replay", daemon=True)
@@ -95,6 +97,10 @@ class ReplayViewer:
     def toggle_play(self) -> None:
         self.playing = not self.playing
         self._play.label = "Pause" if self.playing else "Play"
+
+    def _set_show_robot(self, show: bool) -> None:
+        self.scene.show_robot = show
+        self.set_time(self._t)
 
     def _on_slider(self, _event: Any) -> None:
         if not self._setting:

@@ -62,6 +62,8 @@ class Scene:
         self.weight = 9.81 * float(robot.mass) if robot is not None else 450.0
         self.last_frame: SceneFrame | None = None
         self.follow = True
+        self.show_robot = True
+        """False hides the robot (the markers at the feet and the CoM inside it show)"""
         self._target: np.ndarray | None = None
         sc = server.scene
         sc.set_up_direction("+z")
@@ -141,7 +143,9 @@ class Scene:
         with self.server.atomic():
             if frame.q is not None:
                 self._pose_robot(np.asarray(frame.q, dtype=float))
-            self.robot_root.visible = frame.q is not None
+            self.robot_root.visible = frame.q is not None and self.show_robot
+            for h in self._shape_handles:
+                h.visible = frame.q is not None and self.show_robot
             if frame.support is not None and len(frame.support) >= 3:
                 self._support = sc.add_line_segments(
                     "/support", _loop_segments(frame.support, 0.004), GREEN, thickness=0.008
