@@ -66,13 +66,14 @@ def test_tilt_is_roll_then_pitch_about_the_sole_axes() -> None:
 
 
 @pytest.mark.parametrize(
-    ("gains", "field"),
+    ("kwargs", "field"),
     [
-        (FootDampingGains(damping=-1.0), "foot-damping"),
-        (FootDampingGains(damping=math.nan), "foot-damping"),
-        (FootDampingGains(leak_time=0.0), "foot-damping-leak"),
+        ({"damping": -1.0}, "damping"),
+        ({"damping": math.nan}, "damping"),
+        ({"leak_time": 0.0}, "leak_time"),
     ],
 )
-def test_bad_gains_name_the_field(gains, field) -> None:
-    with pytest.raises(InvalidParameter, match=field):
-        gains.check()
+def test_bad_gains_name_the_field(kwargs, field) -> None:
+    with pytest.raises(InvalidParameter) as info:
+        FootDampingGains(**kwargs)
+    assert info.value.field == field

@@ -122,6 +122,13 @@ def test_validation_names_field_and_bound(make, match) -> None:
         make().validate()
 
 
+def test_a_step_at_the_length_limit_is_allowed() -> None:
+    limit = StepLimits().max_step_length
+    straight(3, limit, 0.2).validate()
+    with pytest.raises(InvalidFootstepPlan, match="max_step_length"):
+        straight(3, limit + 1e-6, 0.2).validate()
+
+
 def test_overlap_detected_with_yaw_even_when_width_is_fine() -> None:
     """Two soles 0.13 m apart laterally but one rotated by 30 deg overlap at the toes."""
     steps = (

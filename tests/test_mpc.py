@@ -78,7 +78,7 @@ def test_unstable_design_is_refused_with_radius() -> None:
         ZmpMpc(MpcConfig(Np=320, Nc=320, Nl=320, r_w=1e-6))
     omega = np.sqrt(9.81 / 0.8)
     assert info.value.spectral_radius == pytest.approx(np.exp(omega * 0.005), abs=2e-3)
-    assert "rw" in str(info.value)
+    assert "r_w" in str(info.value)
     stable = ZmpMpc(MpcConfig(Np=320, Nc=320, Nl=320, r_w=1e-3))
     assert stable.gains.spectral_radius < 1.0
 
@@ -114,8 +114,8 @@ def test_mpc_offline_equals_online() -> None:
     [
         ({"Np": 10, "Nc": 11, "Nl": 10}, "Nc"),
         ({"Np": 10, "Nc": 10, "Nl": 11}, "Nl"),
-        ({"r_w": 0.0}, "rw"),
-        ({"r_w": float("nan")}, "rw"),
+        ({"r_w": 0.0}, "r_w"),
+        ({"r_w": float("nan")}, "r_w"),
         ({"Np": 0}, "Np"),
         ({"Np": 3, "Nc": 3, "Nl": 3, "q": [1.0, -1.0, 1.0]}, "q"),
         ({"Np": 3, "Nc": 3, "Nl": 3, "q": [1.0]}, "q"),

@@ -11,6 +11,7 @@ from zmpwalk.dynamics.multibody_zmp import differentiate, multibody_zmp
 from zmpwalk.footsteps import StepTiming, straight
 from zmpwalk.kinematics.joint_trajectory import resolve_pattern
 from zmpwalk.pattern import PatternConfig, generate_pattern
+from zmpwalk.reference.gait import GaitConfig
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +105,9 @@ def test_demanding_walk_gains_more(bundled) -> None:
     pattern = generate_pattern(
         straight(6, 0.25, 0.2, StepTiming(0.4, 0.1, 1.0, 1.0)),
         PatternConfig(
-            com_height=0.68, step_height=0.12, sole=bundled.description.soles["left"].shape
+            com_height=0.68,
+            gait=GaitConfig(step_height=0.12),
+            sole=bundled.description.soles["left"].shape,
         ),
     )
     c = correct_multibody_zmp(pattern, bundled, passes=2)

@@ -33,7 +33,7 @@ OMEGA = math.sqrt(9.81 / Z_C)
 )
 def test_gains_outside_iss_bounds_are_refused(k_c, k_p, field) -> None:
     with pytest.raises(InvalidParameter) as info:
-        StabilizerGains(k_c, k_p).check(Z_C)
+        StabilizerGains(k_c, k_p).check_iss(Z_C)
     assert info.value.field == field
     if math.isfinite(k_p):
         assert f"{OMEGA:.3f}" in str(info.value)

@@ -22,7 +22,7 @@ import dataclasses
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from zmpwalk.exceptions import InvalidParameter
 
@@ -74,11 +74,13 @@ class Param:
             return f"< {self.lt:g}"
         return ""
 
-    def check(self, name: str, value: Any) -> None:
-        """Raise :class:`InvalidParameter` unless ``value`` meets this field's bounds."""
+    def check(
+        self, name: str, value: Any, error: type[InvalidParameter] = InvalidParameter
+    ) -> None:
+        """Raise ``error`` (an :class:`InvalidParameter`) unless ``value`` meets the bounds."""
         if self.choices is not None:
             if value not in self.choices:
-                raise InvalidParameter(
+                raise error(
                     name, f"must be one of {', '.join(map(str, self.choices))}; got {value!r}"
                 )
             return
@@ -91,11 +93,11 @@ class Param:
         if isinstance(value, bool):
             return
         if self.integer and not isinstance(value, int) and not float(value).is_integer():
-            raise InvalidParameter(name, f"must be an integer, got {value!r}")
+            raise error(name, f"must be an integer, got {value!r}")
         if not isinstance(value, (int, float)):
             return
         if not math.isfinite(value):
-            raise InvalidParameter(name, f"must be a finite number, got {value!r}")
+            raise error(name, f"must be a finite number, got {value!r}")
         unit = f" [{self.unit}]" if self.unit else ""
         broken = (
             (self.gt is not None and not value > self.gt)
@@ -104,7 +106,7 @@ class Param:
             or (self.le is not None and not value <= self.le)
         )
         if broken:
-            raise InvalidParameter(name, f"must be {self.bounds_text()}{unit}, got {value:g}")
+            raise error(name, f"must be {self.bounds_text()}{unit}, got {value:g}")
 
 
 def param(
@@ -164,10 +166,18 @@ def default_of(cls: type, name: str) -> Any:
 class Config:
     """Base of zmpwalk's configuration dataclasses: validated once, when built."""
 
+    error: ClassVar[type[InvalidParameter]] = InvalidParameter
+    """the exception raised for a field out of bounds"""
+
     def __post_init__(self) -> None:
-        for f, p in params(type(self)):
-            p.check(f.name, getattr(self, f.name))
-        self.check()
+        try:
+            for f, p in params(type(self)):
+                p.check(f.name, getattr(self, f.name), self.error)
+            self.check()
+        except InvalidParameter as err:
+            if err.owner is None:
+                err.owner = type(self)
+            raise
 
     def check(self) -> None:
         """Relations between fields (override); raise :class:`InvalidParameter`."""

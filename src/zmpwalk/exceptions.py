@@ -17,8 +17,11 @@ class InvalidParameter(ZmpwalkError, ValueError):
     The message names the field, the bound it broke and the value received.
     """
 
-    def __init__(self, field: str, message: str) -> None:
+    def __init__(self, field: str, message: str, owner: type | None = None) -> None:
         self.field = field
+        self.message = message
+        self.owner = owner
+        """the configuration class holding ``field``, when known"""
         super().__init__(f"{field}: {message}")
 
 

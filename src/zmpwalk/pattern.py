@@ -10,70 +10,55 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from zmpwalk.exceptions import InvalidParameter, check_positive
+from zmpwalk.config import Config, param
+from zmpwalk.constants import GRAVITY
 from zmpwalk.footsteps.footstep import FootstepPlan, SoleShape, StepLimits
+from zmpwalk.memory import MemoryUse, check_memory
 from zmpwalk.reference.gait import GaitConfig, GaitSamples, sample_gait
 from zmpwalk.reference.support_polygon import support_polygon
-from zmpwalk.tracking.cart_table import GRAVITY
-from zmpwalk.tracking.mpc import MpcConfig, ZmpMpc
-from zmpwalk.tracking.preview import PreviewConfig, PreviewController
+from zmpwalk.tracking.cart_table import CartTable
+from zmpwalk.tracking.mpc import MpcConfig
+from zmpwalk.tracking.preview import PreviewConfig
 from zmpwalk.tracking.tracker import LinearZmpTracker
 
-CONTROLLERS: tuple[str, ...] = ("preview", "mpc")
+TrackerConfig = PreviewConfig | MpcConfig
+"""the settings of a ZMP tracker; their ``name`` is the controller's"""
+TRACKERS: dict[str, type[PreviewConfig] | type[MpcConfig]] = {
+    c.name: c for c in (PreviewConfig, MpcConfig)
+}
+CONTROLLERS: tuple[str, ...] = tuple(TRACKERS)
 
 
 @dataclass(frozen=True)
-class PatternConfig:
-    """Everything that shapes a walking pattern besides the footsteps."""
+class PatternConfig(Config):
+    """Everything that shapes a walking pattern besides the footsteps.
 
-    com_height: float = 0.8
-    """constant CoM height z_c [m]"""
-    dt: float = 0.005
-    """sample period [s]"""
-    controller: str = "preview"
-    """'preview' (Kajita/Katayama DARE) or 'mpc' (finite horizon)"""
-    preview_time: float = 1.6
-    """preview window of the preview controller [s]"""
-    mpc: MpcConfig | None = None
-    """MPC settings (com_height and dt are taken from this config)"""
-    step_height: float = 0.05
-    """swing-foot apex height [m]"""
-    zmp_offset_in_sole: tuple[float, float] = (0.0, 0.0)
-    """ZMP reference point in the sole frame [m]"""
+    Composes the cart-table model (``com_height``, ``gravity``), the gait
+    timeline (``gait``), the ZMP tracker (``tracker``) and the robot's soles and
+    step limits.
+    """
+
+    com_height: float = param(0.8, "CoM height z_c", "m", gt=0.0)
+    dt: float = param(0.005, "sample period of the pattern and the controller", "s", gt=0.0, le=0.1)
+    gravity: float = param(GRAVITY, "gravity g", "m/s^2", gt=0.0, cli=False)
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    tracker: TrackerConfig = field(default_factory=PreviewConfig)
     sole: SoleShape = field(default_factory=SoleShape)
     limits: StepLimits = field(default_factory=StepLimits)
-    gravity: float = GRAVITY
+
+    @property
+    def controller(self) -> str:
+        """The tracker's name: 'preview' or 'mpc'."""
+        return self.tracker.name
+
+    @property
+    def cart(self) -> CartTable:
+        """The cart-table model of this pattern."""
+        return CartTable(self.com_height, self.gravity)
 
     def make_tracker(self) -> LinearZmpTracker:
         """Build the configured ZMP tracker (may raise :class:`UnstableDesign`)."""
-        check_positive("com_height", self.com_height)
-        check_positive("dt", self.dt)
-        if self.controller == "preview":
-            return PreviewController(
-                PreviewConfig(
-                    com_height=self.com_height,
-                    dt=self.dt,
-                    preview_time=self.preview_time,
-                    gravity=self.gravity,
-                )
-            )
-        if self.controller == "mpc":
-            base = self.mpc or MpcConfig()
-            cfg = MpcConfig(
-                com_height=self.com_height,
-                dt=self.dt,
-                Np=base.Np,
-                Nc=base.Nc,
-                Nl=base.Nl,
-                r_w=base.r_w,
-                q=base.q,
-                terminal_cost=base.terminal_cost,
-                gravity=self.gravity,
-            )
-            return ZmpMpc(cfg)
-        raise InvalidParameter(
-            "controller", f"unknown controller {self.controller!r}; choose one of {CONTROLLERS}"
-        )
+        return self.tracker.build(self.cart, self.dt)
 
 
 @dataclass(frozen=True)
@@ -140,17 +125,15 @@ def generate_pattern(plan: FootstepPlan, config: PatternConfig | None = None) ->
     """Validate ``plan`` and compute the CoM trajectory that tracks its ZMP reference."""
     cfg = config or PatternConfig()
     plan.validate(cfg.limits, cfg.sole)
+    check_memory(MemoryUse.pattern(n_samples(plan, cfg.dt)))
     tracker = cfg.make_tracker()
-    gait = sample_gait(
-        plan,
-        GaitConfig(
-            dt=cfg.dt,
-            step_height=cfg.step_height,
-            zmp_offset_in_sole=cfg.zmp_offset_in_sole,
-            sole=cfg.sole,
-        ),
-    )
+    gait = sample_gait(plan, cfg.dt, cfg.gait)
     return pattern_from_reference(gait, plan, cfg, tracker)
+
+
+def n_samples(plan: FootstepPlan, dt: float) -> int:
+    """Number of samples of ``plan``'s pattern at period ``dt`` [s]."""
+    return round(plan.duration / dt) + 1
 
 
 def pattern_from_reference(

@@ -20,6 +20,7 @@ import pinocchio as pin
 from zmpwalk.balance.estimation import FootSensor, KinematicEstimator, ZmpEstimator
 from zmpwalk.balance.foot_damping import FootDamping, FootDampingGains
 from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains
+from zmpwalk.config import Config, param
 from zmpwalk.kinematics.joint_trajectory import base_limb_sides, initial_configuration, targets_at
 from zmpwalk.kinematics.whole_body import (
     HandTarget,
@@ -43,17 +44,21 @@ class Measurement:
 
 
 @dataclass(frozen=True)
-class ArmMotion:
+class ArmMotion(Config):
     """Rhythmic hand motion in the body frame while balancing (the paper's 'dancing').
 
-    Each hand moves on an ellipse in the body's x-z plane about its nominal position:
-    ``amplitude`` [m], ``frequency`` [Hz]; in phase (both arms swing forward and up
-    together, which moves the CoM the most) unless ``antiphase``.
+    Each hand moves on an ellipse in the body's x-z plane about its nominal position;
+    in phase (both arms swing forward and up together, which moves the CoM the most)
+    unless ``antiphase``.
     """
 
-    amplitude: float = 0.08
-    frequency: float = 0.5
-    antiphase: bool = False
+    amplitude: float = param(
+        0.08, "hand motion amplitude", "m", ge=0.0, le=0.2, flag="dance-amplitude"
+    )
+    frequency: float = param(
+        0.5, "hand motion frequency", "Hz", gt=0.0, le=5.0, flag="dance-frequency"
+    )
+    antiphase: bool = param(False, "the arms move in antiphase", cli=False)
 
     def targets(self, t: float, nominal: dict[str, np.ndarray]) -> dict[str, HandTarget]:
         out = {}
@@ -70,17 +75,21 @@ class ArmMotion:
 
 
 @dataclass(frozen=True)
-class ControllerConfig:
+class ControllerConfig(Config):
     """Settings of the balance controller."""
 
-    stabilizer: bool = True
+    stabilizer: bool = param(
+        True, "close the loop with the CoM/ZMP stabilizer (off: play the pattern back)"
+    )
     gains: StabilizerGains = field(default_factory=StabilizerGains)
     foot_damping: FootDampingGains = field(default_factory=FootDampingGains)
     """the stance ankle's CoP loop (with the stabilizer only; damping 0: off)"""
     resolver: ResolverConfig = field(default_factory=ResolverConfig)
     arm_motion: ArmMotion | None = None
-    zmp_filter: float = 0.02
-    """time constant of the first-order low-pass on the measured ZMP [s] (0: none)"""
+    zmp_filter: float = param(
+        0.02, "time constant of the first-order low-pass on the measured ZMP (0: none)", "s",
+        ge=0.0, cli=False,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -31,29 +31,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from zmpwalk.exceptions import InvalidParameter
+from zmpwalk.config import Config, param
+from zmpwalk.constants import SIDES
 from zmpwalk.kinematics.whole_body import SoleTarget
-
-SIDES = ("left", "right")
 
 
 @dataclass(frozen=True)
-class FootDampingGains:
+class FootDampingGains(Config):
     """Damping D [N m s/rad] (0: off) and the return time constant T [s] of the offsets."""
 
-    damping: float = 1200.0
-    leak_time: float = 1.0
-
-    def check(self) -> None:
-        """Raise :class:`InvalidParameter` for a negative D or a non-positive T."""
-        if not math.isfinite(self.damping) or self.damping < 0:
-            raise InvalidParameter(
-                "foot-damping", f"must be a finite number >= 0 N m s/rad, got {self.damping!r}"
-            )
-        if not math.isfinite(self.leak_time) or self.leak_time <= 0:
-            raise InvalidParameter(
-                "foot-damping-leak", f"must be a finite number > 0 s, got {self.leak_time!r}"
-            )
+    damping: float = param(
+        1200.0,
+        "damping D of the stance ankle's CoP loop in single support, with the stabilizer (0: off)",
+        "N m s/rad",
+        ge=0.0,
+        flag="foot-damping",
+    )
+    leak_time: float = param(
+        1.0, "time constant T of the ankle offsets' return to zero", "s", gt=0.0,
+        flag="foot-damping-leak",
+    )  # fmt: skip
 
     @property
     def enabled(self) -> bool:

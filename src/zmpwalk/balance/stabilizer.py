@@ -30,23 +30,21 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
+from zmpwalk.config import Config, param
+from zmpwalk.constants import GRAVITY
 from zmpwalk.exceptions import InvalidParameter
-from zmpwalk.tracking.cart_table import GRAVITY
 
 
 @dataclass(frozen=True)
-class StabilizerGains:
-    """Gains k_c (CoM) and k_p (ZMP) [1/s]."""
+class StabilizerGains(Config):
+    """Gains k_c (CoM) and k_p (ZMP) [1/s]; ISS needs k_c > omega_n > k_p > 0 (:meth:`check_iss`)."""
 
-    k_c: float = 5.0
-    k_p: float = 1.0
+    k_c: float = param(5.0, "stabilizer CoM gain k_c (> omega_n)", "1/s")
+    k_p: float = param(1.0, "stabilizer ZMP gain k_p (0 < k_p < omega_n)", "1/s")
 
-    def check(self, com_height: float, gravity: float = GRAVITY) -> None:
+    def check_iss(self, com_height: float, gravity: float = GRAVITY) -> None:
         """Raise :class:`InvalidParameter` unless k_c > omega_n and 0 < k_p < omega_n."""
         omega = math.sqrt(gravity / com_height)
-        for name, v in (("k_c", self.k_c), ("k_p", self.k_p)):
-            if not math.isfinite(v):
-                raise InvalidParameter(name, f"must be a finite number, got {v!r}")
         if not self.k_c > omega:
             raise InvalidParameter(
                 "k_c",
@@ -65,7 +63,7 @@ class CoMZmpStabilizer:
     """u = c'_d + k_c (c_d - c) - k_p (p_d - p) on both horizontal axes (world frame)."""
 
     def __init__(self, gains: StabilizerGains, com_height: float, gravity: float = GRAVITY) -> None:
-        gains.check(com_height, gravity)
+        gains.check_iss(com_height, gravity)
         self.gains = gains
         self.omega = math.sqrt(gravity / com_height)
 

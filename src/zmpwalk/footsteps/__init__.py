@@ -9,7 +9,14 @@ from zmpwalk.footsteps.footstep import (
     StepTiming,
     validate_plan,
 )
-from zmpwalk.footsteps.generators import arc, sideways, straight, turn_in_place
+from zmpwalk.footsteps.generators import (
+    StandardWalk,
+    arc,
+    sideways,
+    standing,
+    straight,
+    turn_in_place,
+)
 from zmpwalk.footsteps.plan_file import load_plan, plan_from_dict, plan_to_dict
 
 __all__ = [
@@ -18,12 +25,14 @@ __all__ = [
     "Side",
     "SoleShape",
     "StepLimits",
+    "StandardWalk",
     "StepTiming",
     "arc",
     "load_plan",
     "plan_from_dict",
     "plan_to_dict",
     "sideways",
+    "standing",
     "straight",
     "turn_in_place",
     "validate_plan",

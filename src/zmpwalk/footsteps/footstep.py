@@ -15,19 +15,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import ClassVar
 
 import numpy as np
 
-from zmpwalk.exceptions import (
-    InvalidFootstepPlan,
-    check_finite,
-    check_nonnegative,
-    check_positive,
-)
+from zmpwalk.config import Config, param
+from zmpwalk.constants import SIDES, Side
+from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, check_finite
+from zmpwalk.planar import wrap_angle, yaw_rotation
 
-Side = Literal["left", "right"]
-SIDES: tuple[Side, Side] = ("left", "right")
+__all__ = [
+    "SIDES",
+    "Footstep",
+    "FootstepPlan",
+    "Side",
+    "SoleShape",
+    "StepLimits",
+    "StepTiming",
+    "convex_polygons_overlap",
+    "validate_plan",
+]
 
 
 @dataclass(frozen=True)
@@ -46,8 +53,7 @@ class Footstep:
 
     def rotation_sole_to_world(self) -> np.ndarray:
         """Planar rotation from the sole frame to world, shape (2, 2)."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return np.array([[c, -s], [s, c]])
+        return yaw_rotation(self.yaw)
 
     def point_in_world(self, point_in_sole: np.ndarray) -> np.ndarray:
         """Map a planar point from this sole's frame to world [m]."""
@@ -55,28 +61,28 @@ class Footstep:
 
 
 @dataclass(frozen=True)
-class StepTiming:
+class StepTiming(Config):
     """Durations of the phases of a walk [s]."""
 
-    single_support: float = 0.7
-    double_support: float = 0.1
-    initial_standing: float = 1.0
-    final_standing: float = 1.0
+    error: ClassVar[type[InvalidParameter]] = InvalidFootstepPlan
 
-    def validate(self) -> None:
-        """Raise :class:`InvalidFootstepPlan` unless every duration is valid."""
-        for name in ("single_support", "double_support"):
-            check_positive(name, getattr(self, name), InvalidFootstepPlan)
-        for name in ("initial_standing", "final_standing"):
-            check_nonnegative(name, getattr(self, name), InvalidFootstepPlan)
+    single_support: float = param(0.7, "single-support duration", "s", gt=0.0)
+    double_support: float = param(0.1, "double-support duration", "s", gt=0.0)
+    initial_standing: float = param(1.0, "standing time before the first step", "s", ge=0.0)
+    final_standing: float = param(1.0, "standing time after the last step", "s", ge=0.0)
+
+    @property
+    def step_period(self) -> float:
+        """Time from one landing to the next [s]."""
+        return self.single_support + self.double_support
 
 
 @dataclass(frozen=True)
-class SoleShape:
+class SoleShape(Config):
     """Rectangular sole centred on the sole frame: ``length`` along x, ``width`` along y [m]."""
 
-    length: float = 0.22
-    width: float = 0.12
+    length: float = param(0.22, "sole length (along the sole's x)", "m", gt=0.0)
+    width: float = param(0.12, "sole width (along the sole's y)", "m", gt=0.0)
 
     def corners_in_sole(self) -> np.ndarray:
         """Corners of the sole rectangle in the sole frame, counter-clockwise, shape (4, 2)."""
@@ -85,21 +91,28 @@ class SoleShape:
 
 
 @dataclass(frozen=True)
-class StepLimits:
-    """Feasibility limits of a step, measured in the stance sole's frame.
+class StepLimits(Config):
+    """Feasibility limits of a step, measured in the stance sole's frame (bounds inclusive).
 
-    ``max_step_length`` bounds the forward/backward displacement [m];
-    lateral displacement (positive outward for the swing side) must lie in
-    ``[min_step_width, max_step_width]`` [m]; ``max_yaw_change`` bounds the
-    heading change per step [rad]; ``sole_clearance`` is the least gap kept
-    between the two sole rectangles [m].
+    Lateral displacement is positive outward for the swing side.
     """
 
-    max_step_length: float = 0.40
-    min_step_width: float = 0.12
-    max_step_width: float = 0.45
-    max_yaw_change: float = math.radians(30.0)
-    sole_clearance: float = 0.0
+    max_step_length: float = param(0.40, "largest forward or backward step", "m", gt=0.0)
+    min_step_width: float = param(0.12, "smallest lateral distance between the soles", "m")
+    max_step_width: float = param(0.45, "largest lateral distance between the soles", "m", gt=0.0)
+    max_yaw_change: float = param(
+        math.radians(30.0), "largest heading change per step", "rad", ge=0.0
+    )
+    sole_clearance: float = param(
+        0.0, "least gap kept between the two sole rectangles", "m", ge=0.0
+    )
+
+    def check(self) -> None:
+        if self.min_step_width > self.max_step_width:
+            raise InvalidParameter(
+                "min_step_width",
+                f"must be <= max_step_width = {self.max_step_width:g} m, got {self.min_step_width:g}",
+            )
 
 
 @dataclass(frozen=True)
@@ -113,6 +126,17 @@ class FootstepPlan:
     def n_steps(self) -> int:
         """Number of steps taken (footprints after the initial stance)."""
         return len(self.footsteps) - 2
+
+    @property
+    def duration(self) -> float:
+        """Length of the walk [s]: standing, each step (DS then SS), a last DS, standing."""
+        t = self.timing
+        return (
+            t.initial_standing
+            + max(self.n_steps, 0) * t.step_period
+            + t.double_support
+            + t.final_standing
+        )
 
     def validate(
         self, limits: StepLimits | None = None, sole: SoleShape | None = None
@@ -128,8 +152,8 @@ class FootstepPlan:
         )
 
 
-def _wrap_angle(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+_TOL = 1e-9
+"""round-off allowance of the (inclusive) step limits [m, rad]"""
 
 
 def _sole_polygon(step: Footstep, sole: SoleShape, margin: float) -> np.ndarray:
@@ -151,7 +175,6 @@ def convex_polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
 
 def validate_plan(plan: FootstepPlan, limits: StepLimits, sole: SoleShape) -> None:
     """Raise :class:`InvalidFootstepPlan` naming the first field that breaks a limit."""
-    plan.timing.validate()
     steps = plan.footsteps
     if len(steps) < 2:
         raise InvalidFootstepPlan(
@@ -184,24 +207,24 @@ def _check_step(
     rel = stance.rotation_sole_to_world().T @ (step.position_in_world - stance.position_in_world)
     outward = 1.0 if step.side == "left" else -1.0
     forward, lateral = float(rel[0]), float(rel[1] * outward)
-    if abs(forward) > limits.max_step_length:
+    if abs(forward) > limits.max_step_length + _TOL:
         raise InvalidFootstepPlan(
             f"footsteps[{i}]",
             f"step length {forward:.3f} m exceeds max_step_length {limits.max_step_length:g} m",
         )
-    if lateral < limits.min_step_width:
+    if lateral < limits.min_step_width - _TOL:
         raise InvalidFootstepPlan(
             f"footsteps[{i}]",
             f"step width {lateral:.3f} m is below min_step_width {limits.min_step_width:g} m "
             "(the feet would overlap or cross)",
         )
-    if lateral > limits.max_step_width:
+    if lateral > limits.max_step_width + _TOL:
         raise InvalidFootstepPlan(
             f"footsteps[{i}]",
             f"step width {lateral:.3f} m exceeds max_step_width {limits.max_step_width:g} m",
         )
-    dyaw = _wrap_angle(step.yaw - stance.yaw)
-    if abs(dyaw) > limits.max_yaw_change + 1e-12:
+    dyaw = wrap_angle(step.yaw - stance.yaw)
+    if abs(dyaw) > limits.max_yaw_change + _TOL:
         raise InvalidFootstepPlan(
             f"footsteps[{i}]",
             f"yaw change {math.degrees(dyaw):.1f} deg exceeds max_yaw_change "

@@ -8,9 +8,11 @@ step brings the trailing foot alongside).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from zmpwalk.config import Config, param
 from zmpwalk.exceptions import InvalidParameter, check_finite, check_positive
 from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, Side, StepTiming
 
@@ -138,3 +140,35 @@ def _arc_steps(
         steps.append(Footstep(float(p[0]), float(p[1]), theta, side))
         side = _other(side)
     return FootstepPlan(tuple(steps), timing or StepTiming())
+
+
+@dataclass(frozen=True)
+class StandardWalk(Config):
+    """A straight, backward, turning or sideways walk described by a few numbers.
+
+    :meth:`plan` picks the generator: ``sideways`` -> :func:`sideways`; a turn
+    with no length -> :func:`turn_in_place`; a turn -> :func:`arc`; else
+    :func:`straight`.
+    """
+
+    steps: int = param(10, "number of steps (a closing step is added)", integer=True, ge=1)
+    step_length: float = param(
+        0.2, "step length; < 0 walks backward; with sideways, the lateral shift per stride", "m"
+    )
+    step_width: float = param(0.2, "lateral distance between the sole centres", "m", gt=0.0)
+    turn: float = param(0.0, "heading change per step; with step_length 0, turn in place", "rad")
+    sideways: bool = param(False, "walk sideways (left if step_length > 0)")
+
+    def plan(self, timing: StepTiming | None = None) -> FootstepPlan:
+        """The footstep plan of this walk with ``timing``."""
+        if self.sideways:
+            return sideways(self.steps, self.step_length, self.step_width, timing)
+        if self.turn != 0.0 and self.step_length == 0.0:
+            return turn_in_place(self.steps, self.step_width, self.turn, timing)
+        return arc(self.steps, self.step_length, self.step_width, self.turn, timing)
+
+
+def standing(step_width: float, duration: float) -> FootstepPlan:
+    """Feet side by side ``step_width`` [m] apart, standing for ``duration`` [s]."""
+    feet = straight(1, 0.0, step_width).footsteps[:2]
+    return FootstepPlan(feet, StepTiming(initial_standing=duration, final_standing=0.0))

@@ -34,7 +34,15 @@ def load_plan(path: str | Path) -> FootstepPlan:
     p = Path(path)
     if not p.is_file():
         raise PlanFileError(f"footsteps file: {p} does not exist or is not a file")
-    text = p.read_text(encoding="utf-8")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise PlanFileError(
+            f"footsteps file: {p} is not a UTF-8 text file (byte {err.start}); "
+            "give a YAML or JSON plan"
+        ) from err
+    except OSError as err:
+        raise PlanFileError(f"footsteps file: cannot read {p} ({err.strerror})") from err
     try:
         data = json.loads(text) if p.suffix.lower() == ".json" else yaml.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as err:

@@ -12,10 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from zmpwalk.config import Config, param
+from zmpwalk.constants import GRAVITY
 from zmpwalk.exceptions import check_positive
 
-GRAVITY = 9.81
-"""standard gravity used by default [m/s^2]"""
+__all__ = ["GRAVITY", "AugmentedModel", "CartTable", "DiscreteModel"]
 
 
 @dataclass(frozen=True)
@@ -29,17 +30,11 @@ class DiscreteModel:
 
 
 @dataclass(frozen=True)
-class CartTable:
+class CartTable(Config):
     """Cart-table model of one horizontal axis."""
 
-    com_height: float = 0.8
-    """constant CoM height z_c above the ground [m]"""
-    gravity: float = GRAVITY
-    """gravity g [m/s^2]"""
-
-    def __post_init__(self) -> None:
-        check_positive("com_height", self.com_height)
-        check_positive("gravity", self.gravity)
+    com_height: float = param(0.8, "constant CoM height z_c above the ground", "m", gt=0.0)
+    gravity: float = param(GRAVITY, "gravity g", "m/s^2", gt=0.0, cli=False)
 
     @property
     def omega(self) -> float:

@@ -23,53 +23,38 @@ after the horizon (the ``q_Np e(k+N_p)^2`` term is already in E'QE).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from zmpwalk.exceptions import InvalidParameter, UnstableDesign, check_positive
-from zmpwalk.tracking.cart_table import GRAVITY, AugmentedModel, CartTable
+from zmpwalk.config import Config, param
+from zmpwalk.exceptions import InvalidParameter, UnstableDesign
+from zmpwalk.tracking.cart_table import AugmentedModel, CartTable
 from zmpwalk.tracking.preview import solve_preview
 from zmpwalk.tracking.tracker import LinearZmpTracker, TrackingGains
 
 
 @dataclass(frozen=True)
-class MpcConfig:
-    """Settings of the ZMP MPC."""
+class MpcConfig(Config):
+    """Horizons and weights of the ZMP MPC (Katayama 1985 in MPC form)."""
 
-    com_height: float = 0.8
-    """CoM height z_c [m]"""
-    dt: float = 0.005
-    """sample period [s]"""
-    Np: int = 320
-    """prediction horizon [samples]"""
-    Nc: int = 320
-    """control horizon [samples], Nc <= Np"""
-    Nl: int = 320
-    """preview horizon [samples], Nl <= Np"""
-    r_w: float = 1e-3
-    """weight on the jerk increments (R = r_w I)"""
-    q: Sequence[float] | None = None
-    """diagonal of Q (length Np, all > 0); default 1/ln(i+1), i = 1..Np"""
-    terminal_cost: bool = False
-    """add the DARE cost-to-go at the end of the horizon"""
-    gravity: float = GRAVITY
+    name: ClassVar[str] = "mpc"
 
-    def validate(self) -> None:
-        check_positive("com_height", self.com_height)
-        check_positive("dt", self.dt)
-        check_positive("gravity", self.gravity)
-        for name in ("Np", "Nc", "Nl"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or v < 1:
-                raise InvalidParameter(name, f"must be an integer >= 1, got {v!r}")
+    Np: int = param(320, "MPC prediction horizon Np", "samples", ge=1, integer=True, flag="np")
+    Nc: int = param(320, "MPC control horizon Nc (<= Np)", "samples", ge=1, integer=True, flag="nc")
+    Nl: int = param(320, "MPC preview horizon Nl (<= Np)", "samples", ge=1, integer=True, flag="nl")
+    r_w: float = param(1e-3, "MPC weight r_w on the jerk increments (R = r_w I)", gt=0.0, flag="rw")
+    q: tuple[float, ...] | None = param(
+        None, "diagonal of Q (length Np, all > 0); default 1/ln(i+1), i = 1..Np", cli=False
+    )
+    terminal_cost: bool = param(False, "MPC: add the DARE cost-to-go at the horizon end")
+
+    def check(self) -> None:
         if self.Nc > self.Np:
             raise InvalidParameter("Nc", f"must be <= Np = {self.Np}, got {self.Nc}")
         if self.Nl > self.Np:
             raise InvalidParameter("Nl", f"must be <= Np = {self.Np}, got {self.Nl}")
-        if not np.isfinite(self.r_w) or self.r_w <= 0:
-            raise InvalidParameter("rw", f"must be > 0, got {self.r_w!r}")
         if self.q is not None:
             q = np.asarray(self.q, dtype=float)
             if q.shape != (self.Np,):
@@ -83,6 +68,10 @@ class MpcConfig:
             return np.asarray(self.q, dtype=float)
         i = np.arange(1, self.Np + 1)
         return 1.0 / np.log(i + 1.0)
+
+    def build(self, cart: CartTable, dt: float) -> ZmpMpc:
+        """The MPC of ``cart`` sampled at ``dt`` [s] (raises :class:`UnstableDesign`)."""
+        return ZmpMpc(self, cart, dt)
 
 
 @dataclass(frozen=True)
@@ -156,20 +145,20 @@ def solve_mpc(model: AugmentedModel, config: MpcConfig) -> MpcSolution:
 class ZmpMpc(LinearZmpTracker):
     """Receding-horizon ZMP MPC on both horizontal axes; refuses unstable designs."""
 
-    def __init__(self, config: MpcConfig | None = None) -> None:
+    def __init__(
+        self, config: MpcConfig | None = None, cart: CartTable | None = None, dt: float = 0.005
+    ) -> None:
         self.config = config or MpcConfig()
-        self.config.validate()
-        cart = CartTable(self.config.com_height, self.config.gravity)
-        model = AugmentedModel.from_plant(cart.discretize(self.config.dt))
+        model = AugmentedModel.from_plant((cart or CartTable()).discretize(dt))
         self.solution = solve_mpc(model, self.config)
         rho = self.solution.gains.spectral_radius
         if not rho < 1.0 - 1e-9:
             c = self.config
             raise UnstableDesign(
                 f"mpc: closed-loop spectral radius {rho:.6f} >= 1 (Np={c.Np}, Nc={c.Nc}, "
-                f"Nl={c.Nl}, rw={c.r_w:g}); the CoM's divergent mode is invisible to a "
-                "ZMP-only cost: increase rw (1e-3 is stable at Np = Nc = Nl = 320) and/or add "
-                "the DARE terminal cost (--terminal-cost)",
+                f"Nl={c.Nl}, r_w={c.r_w:g}); the CoM's divergent mode is invisible to a "
+                "ZMP-only cost: increase r_w (1e-3 is stable at Np = Nc = Nl = 320) and/or add "
+                "the DARE terminal cost (terminal_cost)",
                 rho,
             )
         super().__init__(model, self.solution.gains)

@@ -13,46 +13,36 @@ Kajita 2003 law (eq. 12) with integral action on the ZMP error.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from zmpwalk.exceptions import check_nonnegative, check_positive
-from zmpwalk.tracking.cart_table import GRAVITY, AugmentedModel, CartTable
+from zmpwalk.config import Config, param
+from zmpwalk.tracking.cart_table import AugmentedModel, CartTable
 from zmpwalk.tracking.tracker import LinearZmpTracker, TrackingGains
 
 
 @dataclass(frozen=True)
-class PreviewConfig:
-    """Settings of the preview controller (defaults: Kajita 2003)."""
+class PreviewConfig(Config):
+    """Weights and window of the preview controller (defaults: Kajita 2003)."""
 
-    com_height: float = 0.8
-    """CoM height z_c [m]"""
-    dt: float = 0.005
-    """sample period [s]"""
-    Q_e: float = 1.0
-    """weight on the ZMP error [1/m^2]"""
-    R: float = 1e-6
-    """weight on the jerk increment"""
-    Q_x: float = 0.0
-    """weight on the state increment dx_m (0 in Kajita 2003)"""
-    preview_time: float = 1.6
-    """preview window [s]"""
-    gravity: float = GRAVITY
+    name: ClassVar[str] = "preview"
 
-    def validate(self) -> None:
-        check_positive("com_height", self.com_height)
-        check_positive("dt", self.dt)
-        check_positive("Q_e", self.Q_e)
-        check_positive("R", self.R)
-        check_nonnegative("Q_x", self.Q_x)
-        check_positive("preview_time", self.preview_time)
-        check_positive("gravity", self.gravity)
+    Q_e: float = param(1.0, "weight on the ZMP error", "1/m^2", gt=0.0, cli=False)
+    R: float = param(1e-6, "weight on the jerk increment", gt=0.0, cli=False)
+    Q_x: float = param(
+        0.0, "weight on the state increment dx_m (0 in Kajita 2003)", ge=0.0, cli=False
+    )
+    preview_time: float = param(1.6, "preview window of the preview controller", "s", gt=0.0)
 
-    @property
-    def preview_length(self) -> int:
-        """N_l = number of previewed samples."""
-        return max(1, round(self.preview_time / self.dt))
+    def preview_length(self, dt: float) -> int:
+        """N_l: the number of previewed samples at period ``dt`` [s]."""
+        return max(1, round(self.preview_time / dt))
+
+    def build(self, cart: CartTable, dt: float) -> PreviewController:
+        """The preview controller of ``cart`` sampled at ``dt`` [s]."""
+        return PreviewController(self, cart, dt)
 
 
 @dataclass(frozen=True)
@@ -87,12 +77,14 @@ def solve_preview(
 class PreviewController(LinearZmpTracker):
     """Kajita/Katayama preview controller on both horizontal axes."""
 
-    def __init__(self, config: PreviewConfig | None = None) -> None:
+    def __init__(
+        self,
+        config: PreviewConfig | None = None,
+        cart: CartTable | None = None,
+        dt: float = 0.005,
+    ) -> None:
         self.config = config or PreviewConfig()
-        self.config.validate()
-        cart = CartTable(self.config.com_height, self.config.gravity)
-        model = AugmentedModel.from_plant(cart.discretize(self.config.dt))
-        self.solution = solve_preview(
-            model, self.config.Q_e, self.config.R, self.config.preview_length, self.config.Q_x
-        )
+        model = AugmentedModel.from_plant((cart or CartTable()).discretize(dt))
+        c = self.config
+        self.solution = solve_preview(model, c.Q_e, c.R, c.preview_length(dt), c.Q_x)
         super().__init__(model, self.solution.gains)

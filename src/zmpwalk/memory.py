@@ -1,0 +1,85 @@
+"""Memory budget of a run: refuse up front what would not fit, never run out midway.
+
+A pattern, its joints and its simulation log are arrays with one row per
+sample; their size is known from the plan before anything is computed. The
+per-sample costs below are peak resident bytes measured on the bundled robot
+(``bench/bench_memory.py``) and rounded up; the limit is the memory available
+now (``/proc/meminfo`` MemAvailable) or ``ZMPWALK_MEMORY_LIMIT`` (bytes, or with
+a K/M/G suffix).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from zmpwalk.exceptions import InvalidParameter
+
+PATTERN_BYTES = 1_200
+"""peak bytes per sample of a pattern (gait, tracker, result arrays)"""
+JOINTS_BYTES_PER_DOF = 200
+"""peak bytes per sample and degree of freedom of the joint trajectory"""
+SIMULATION_BYTES = 4_000
+"""peak bytes per controller tick of the closed loop (targets, log)"""
+
+
+class MemoryLimit(InvalidParameter, MemoryError):
+    """A run whose arrays would not fit in memory."""
+
+
+@dataclass(frozen=True)
+class MemoryUse:
+    """Estimated peak memory of a run."""
+
+    samples: int
+    bytes: int
+
+    @classmethod
+    def pattern(cls, samples: int) -> MemoryUse:
+        return cls(samples, samples * PATTERN_BYTES)
+
+    @classmethod
+    def run(cls, samples: int, n_dof: int, simulate: bool) -> MemoryUse:
+        """A pattern with its joints of ``n_dof`` DoF and, if ``simulate``, its closed loop."""
+        per = PATTERN_BYTES + JOINTS_BYTES_PER_DOF * n_dof + (SIMULATION_BYTES if simulate else 0)
+        return cls(samples, samples * per)
+
+
+def memory_limit() -> int:
+    """Bytes a run may use: ``ZMPWALK_MEMORY_LIMIT`` if set, else the available memory."""
+    text = os.environ.get("ZMPWALK_MEMORY_LIMIT", "").strip()
+    if text:
+        scale = {"K": 1 << 10, "M": 1 << 20, "G": 1 << 30}.get(text[-1].upper(), 1)
+        digits = text[:-1] if scale > 1 else text
+        try:
+            return int(float(digits) * scale)
+        except ValueError:
+            raise InvalidParameter(
+                "ZMPWALK_MEMORY_LIMIT", f"must be a number of bytes (e.g. 2G), got {text!r}"
+            ) from None
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
+def check_memory(use: MemoryUse, field: str = "duration") -> None:
+    """Raise :class:`MemoryLimit` naming ``field`` when ``use`` exceeds :func:`memory_limit`."""
+    limit = memory_limit()
+    if use.bytes > limit:
+        raise MemoryLimit(
+            field,
+            f"the run has {use.samples:,} samples and needs about {_size(use.bytes)} of memory, "
+            f"more than the {_size(limit)} available (ZMPWALK_MEMORY_LIMIT sets the limit)",
+        )
+
+
+def _size(n: int) -> str:
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.1f} {unit}"
+    return f"{n} B"
