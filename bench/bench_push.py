@@ -72,10 +72,10 @@ def main() -> None:
         for stabilizer in (True, False):
             log = pushed(impulse, direction, stabilizer)
             r = push_response(log)[0]
-            settle = "n/a" if r["settle_time"] is None else f"{r['settle_time']:.2f} s"
+            settle = "n/a" if r.settle_time is None else f"{r.settle_time:.2f} s"
             print(
                 f"{direction:>2s} {impulse:5.2f} N s stabilizer={'on ' if stabilizer else 'off'}: peak ZMP excursion "
-                f"{r['peak_zmp_excursion'] * 1e3:5.1f} mm, max foot tilt {math.degrees(r['max_foot_tilt']):5.2f} deg, "
+                f"{r.peak_zmp_excursion * 1e3:5.1f} mm, max foot tilt {math.degrees(r.max_foot_tilt):5.2f} deg, "
                 f"settle {settle}, fell={log.fell}",
                 flush=True,
             )

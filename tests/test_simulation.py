@@ -238,7 +238,7 @@ def test_stabilizer_keeps_feet_flatter_and_settles_sooner(bundled, mj) -> None:
     off = push_response(
         simulate(pattern, bundled, ControllerConfig(stabilizer=False), pushes=push, mj=mj)
     )[0]
-    assert on["max_foot_tilt"] < 0.5 * off["max_foot_tilt"]
-    assert on["settle_time"] is not None
-    assert off["settle_time"] is None or on["settle_time"] < 0.5 * off["settle_time"]
-    assert on["peak_zmp_excursion"] <= off["peak_zmp_excursion"] + 0.002
+    assert on.max_foot_tilt < 0.5 * off.max_foot_tilt
+    assert on.settle_time is not None
+    assert off.settle_time is None or on.settle_time < 0.5 * off.settle_time
+    assert on.peak_zmp_excursion <= off.peak_zmp_excursion + 0.002

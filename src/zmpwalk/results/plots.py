@@ -1,12 +1,17 @@
-"""Figures (matplotlib, Agg backend): a pattern (plan.png) and a closed-loop run (walk.png).
+"""Figures drawn from a run's files (matplotlib, Agg): plan.png, walk.png, stand.png.
 
-Both share one layout: a top view with the footprints, and x and y against time.
+Every figure is drawn from the CSVs and summary.json of a run folder, so
+``zmpwalk plot DIR`` redraws exactly what the run drew. One layout: a top view
+with the footprints, x and y against time, and the signed ZMP margin to the
+support polygon against time (> 0 inside).
 """
 
 from __future__ import annotations
 
+import csv
+import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import matplotlib
 
@@ -15,28 +20,42 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-from zmpwalk.pattern import WalkingPattern
-from zmpwalk.reference.support_polygon import sole_corners_in_world
+from zmpwalk.footsteps.footstep import SoleShape
+from zmpwalk.reference.support_polygon import (
+    signed_distance_inside,
+    sole_corners_in_world,
+    support_polygon,
+)
+from zmpwalk.results.files import read_csv
+from zmpwalk.simulation.log import DIRECTIONS
 
-if TYPE_CHECKING:
-    from zmpwalk.simulation.closed_loop import SimulationLog
+Table = dict[str, np.ndarray]
 
-_ARROWS = {"x": (1, 0), "-x": (-1, 0), "y": (0, 1), "-y": (0, -1)}
+
+def read_table(path: Path) -> Table:
+    """A result CSV as columns by name (numbers as float arrays, text as str arrays)."""
+    names, data = read_csv(path)
+    table: Table = {n: data[:, j] for j, n in enumerate(names)}
+    with open(path, encoding="utf-8", newline="") as fh:
+        rows = list(csv.reader(fh))
+    for j, name in enumerate(rows[0]):
+        if name not in table:
+            table[name] = np.array([r[j] for r in rows[1:]])
+    return table
 
 
 class _Figure:
-    """Top view with footprints (world x-y) over two time panels (x(t), y(t))."""
+    """Top view (world x-y) over x(t), y(t) and the ZMP margin m(t)."""
 
-    def __init__(self, pattern: WalkingPattern, title: str) -> None:
-        self.fig = plt.figure(figsize=(12, 8), constrained_layout=True)
-        grid = self.fig.add_gridspec(2, 2, height_ratios=[1.2, 1])
+    def __init__(self, footsteps: list[dict[str, Any]], sole: SoleShape, title: str) -> None:
+        self.fig = plt.figure(figsize=(12, 10), constrained_layout=True)
+        grid = self.fig.add_gridspec(3, 2, height_ratios=[1.2, 1, 0.7])
         self.top = self.fig.add_subplot(grid[0, :])
         self.panels = [self.fig.add_subplot(grid[1, j]) for j in range(2)]
-        for step in pattern.plan.footsteps:
-            corners = sole_corners_in_world(
-                np.array([step.x, step.y, step.yaw]), pattern.config.sole
-            )
-            colour = "tab:blue" if step.side == "left" else "tab:red"
+        self.margin = self.fig.add_subplot(grid[2, :], sharex=self.panels[0])
+        for step in footsteps:
+            corners = sole_corners_in_world(np.array([step["x"], step["y"], step["yaw"]]), sole)
+            colour = "tab:blue" if step["side"] == "left" else "tab:red"
             self.top.add_patch(Polygon(corners, closed=True, alpha=0.12, color=colour))
             self.top.add_patch(Polygon(corners, closed=True, fill=False, lw=0.8, color=colour))
         self.top.set_aspect("equal", adjustable="datalim")
@@ -46,64 +65,108 @@ class _Figure:
         for j, axis in enumerate("xy"):
             self.panels[j].set_xlabel("t [s]")
             self.panels[j].set_ylabel(f"{axis} [m] (world)")
+        self.margin.set_xlabel("t [s]")
+        self.margin.set_ylabel("ZMP margin [mm]\n(> 0 inside the support polygon)")
+        self.margin.axhline(0.0, color="red", lw=0.8)
 
-    def curve(
-        self, t: np.ndarray, xy: np.ndarray, label: str, top: bool = True, **style: Any
-    ) -> None:
-        """Plot a planar trajectory (N, 2) in the top view and against time."""
-        if top:
-            self.top.plot(xy[:, 0], xy[:, 1], label=label, **style)
-        for j in range(2):
-            self.panels[j].plot(t, xy[:, j], label=label, **style)
+    def curve(self, t: np.ndarray, x: np.ndarray, y: np.ndarray, label: str, **style: Any) -> None:
+        """A planar trajectory in the top view and against time."""
+        self.top.plot(x, y, label=label, **style)
+        for panel, values in zip(self.panels, (x, y), strict=True):
+            panel.plot(t, values, label=label, **style)
 
     def save(self, path: Path) -> None:
         self.top.legend(loc="upper left", fontsize=8)
         self.panels[0].legend(fontsize=8)
-        for ax in (self.top, *self.panels):
+        self.margin.legend(fontsize=8)
+        for ax in (self.top, *self.panels, self.margin):
             ax.grid(alpha=0.3)
-        path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-        self.fig.savefig(tmp, dpi=110)
+        self.fig.savefig(tmp, dpi=100)
         plt.close(self.fig)
         tmp.replace(path)
 
 
-def plot_pattern(
-    path: Path,
-    pattern: WalkingPattern,
-    extra_zmp: dict[str, np.ndarray] | None = None,
-    title: str | None = None,
-) -> None:
-    """plan.png: footprints, ZMP reference and planned ZMP, CoM; ``extra_zmp`` adds labelled
-    ZMP curves (N, 2), e.g. the multibody ZMP before and after the correction."""
-    f = _Figure(
-        pattern, title or f"{pattern.plan.n_steps} steps, {pattern.config.controller} controller"
+def model_zmp_margin(traj: Table, sole: SoleShape) -> np.ndarray:
+    """Signed distance [m] of the pattern's ZMP inside its planned support polygon, per sample."""
+    left = np.column_stack([traj["left_x"], traj["left_y"], traj["left_yaw"]])
+    right = np.column_stack([traj["right_x"], traj["right_y"], traj["right_yaw"]])
+    zmp = np.column_stack([traj["zmp_x"], traj["zmp_y"]])
+    return np.array(
+        [
+            signed_distance_inside(zmp[k], support_polygon(left[k], right[k], str(ph), sole))
+            for k, ph in enumerate(traj["phase"])
+        ]
     )
-    t = pattern.t
-    f.curve(t, pattern.zmp_ref, "ZMP reference", color="k", ls="--", lw=1.2)
-    f.curve(t, pattern.zmp, "ZMP (planned)", color="tab:green", lw=1.2)
-    f.curve(t, pattern.com[:, :2], "CoM", color="tab:orange", lw=2)
-    for label, zmp in (extra_zmp or {}).items():
-        f.curve(t, zmp, label, lw=1, alpha=0.8)
+
+
+def _inputs(summary: dict[str, Any]) -> tuple[list[dict[str, Any]], SoleShape]:
+    inputs = summary["inputs"] if "inputs" in summary else summary["pattern"]["inputs"]
+    return inputs["plan"]["footsteps"], SoleShape(**inputs["sole"])
+
+
+def plot_plan(run_dir: Path, path: Path) -> Path:
+    """plan.png: footprints, ZMP reference and planned ZMP, CoM, ZMP margin."""
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    traj = read_table(run_dir / "trajectory.csv")
+    footsteps, sole = _inputs(summary)
+    ctrl = summary["inputs"]["controller"]["name"]
+    f = _Figure(footsteps, sole, f"{summary['n_steps']} steps, {ctrl} controller")
+    t = traj["t"]
+    f.curve(t, traj["zmp_ref_x"], traj["zmp_ref_y"], "ZMP reference", color="k", ls="--", lw=1.2)
+    f.curve(t, traj["zmp_x"], traj["zmp_y"], "ZMP (planned)", color="tab:green", lw=1.2)
+    f.curve(t, traj["com_x"], traj["com_y"], "CoM", color="tab:orange", lw=2)
+    if "multibody_zmp_uncorrected_x" in traj:
+        x, y = traj["multibody_zmp_uncorrected_x"], traj["multibody_zmp_uncorrected_y"]
+        f.curve(t, x, y, "multibody ZMP, uncorrected", lw=1, alpha=0.8)
+    f.margin.plot(t, 1e3 * model_zmp_margin(traj, sole), color="tab:green", label="planned ZMP")
     f.save(path)
+    return path
 
 
-def plot_walk(path: Path, log: SimulationLog, pattern: WalkingPattern, title: str) -> None:
-    """walk.png: reference vs measured ZMP, reference and true CoM, pushes and fall."""
-    f = _Figure(pattern, title)
-    f.curve(log.t, log.zmp_ref, "ZMP reference", color="k", ls="--", lw=1.2)
-    f.curve(log.t, log.zmp_measured, "ZMP measured (ankle F/T)", color="tab:green", lw=0.8)
-    f.curve(log.t, log.com_ref[:, :2], "CoM reference", top=True, color="tab:orange", lw=1, ls=":")
-    f.curve(log.t, log.com_true[:, :2], "CoM (MuJoCo)", color="tab:orange", lw=2)
-    for p in log.pushes:
-        k = int(np.searchsorted(log.t, p.time))
-        if k < len(log.t):
-            c, d = log.com_true[k], _ARROWS[p.direction]
-            f.top.annotate("", xy=(c[0], c[1]), xytext=(c[0] - 0.15 * d[0], c[1] - 0.15 * d[1]),
+def plot_simulation(run_dir: Path, path: Path) -> Path:
+    """walk.png / stand.png: reference vs measured ZMP, CoM, pushes, fall, ZMP margin."""
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    sim = read_table(run_dir / "sim.csv")
+    footsteps, sole = _inputs(summary)
+    s = summary["simulation"]
+    state = f"FELL at {s['fall_time']:.2f} s" if s["fell"] else "did not fall"
+    stab = "stabilizer on" if summary["stabilizer"]["enabled"] else "no stabilizer"
+    f = _Figure(footsteps, sole, f"{summary['command']}: {stab}, {state}")
+    t = sim["t"]
+    f.curve(t, sim["zmp_ref_x"], sim["zmp_ref_y"], "ZMP reference", color="k", ls="--", lw=1.2)
+    f.curve(t, sim["zmp_x"], sim["zmp_y"], "ZMP measured (ankle F/T)", color="tab:green", lw=0.8)
+    f.curve(
+        t, sim["com_ref_x"], sim["com_ref_y"], "CoM reference", color="tab:orange", lw=1, ls=":"
+    )
+    f.curve(t, sim["com_x"], sim["com_y"], "CoM (MuJoCo)", color="tab:orange", lw=2)
+    f.margin.plot(t, 1e3 * sim["zmp_margin"], color="tab:green", lw=0.8, label="measured ZMP")
+    for p in summary.get("pushes") or []:
+        k = int(np.searchsorted(t, p["time"]))
+        if k < len(t):
+            d = DIRECTIONS[p["direction"]]
+            c = (sim["com_x"][k], sim["com_y"][k])
+            f.top.annotate("", xy=c, xytext=(c[0] - 0.15 * d[0], c[1] - 0.15 * d[1]),
                            arrowprops={"arrowstyle": "->", "color": "purple", "lw": 2})  # fmt: skip
-        for ax in f.panels:
-            ax.axvspan(p.time, p.time + p.duration, color="purple", alpha=0.2)
-    if log.fell and log.fall_time is not None:
-        for ax in f.panels:
-            ax.axvline(log.fall_time, color="red", lw=1.5, label="fall")
+        for ax in (*f.panels, f.margin):
+            ax.axvspan(p["time"], p["time"] + p["duration"], color="purple", alpha=0.2)
+    if s["fell"] and s["fall_time"] is not None:
+        for ax in (*f.panels, f.margin):
+            ax.axvline(s["fall_time"], color="red", lw=1.5, label="fall")
     f.save(path)
+    return path
+
+
+def figure_name(summary: dict[str, Any]) -> str:
+    """plan.png, walk.png or stand.png, after the command that made the run."""
+    command = summary.get("command") or ("walk" if "simulation" in summary else "plan")
+    return {"plan": "plan.png", "stand": "stand.png"}.get(command, "walk.png")
+
+
+def plot_run(run_dir: Path, out_dir: Path | None = None) -> Path:
+    """Draw the figure of the run in ``run_dir`` into ``out_dir`` (default: the same folder)."""
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    path = (out_dir or run_dir) / figure_name(summary)
+    if "simulation" in summary:
+        return plot_simulation(run_dir, path)
+    return plot_plan(run_dir, path)

@@ -1,15 +1,15 @@
-"""Files of ``zmpwalk walk`` / ``stand``: sim.csv and the summary's simulation block."""
+"""Files of ``zmpwalk walk`` / ``stand``: sim.csv, and the figures of a closed-loop run."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from zmpwalk.pattern import WalkingPattern
 from zmpwalk.results.files import write_csv
-from zmpwalk.simulation.closed_loop import SimulationLog
+from zmpwalk.simulation.log import SimulationLog
 
 SIM_COLUMNS = (
     "t",
@@ -74,9 +74,27 @@ def low_frequency_zmp_error(log: SimulationLog, cutoff: float = 3.0) -> np.ndarr
     return np.linalg.norm(filtfilt(b, a, z, axis=0) - filtfilt(b, a, log.zmp_ref, axis=0), axis=1)
 
 
+@dataclass(frozen=True)
+class PushResponse:
+    """What a push did (world frame, SI units)."""
+
+    time: float
+    impulse: float
+    direction: str
+    duration: float
+    peak_zmp_excursion: float
+    """largest |measured ZMP - reference| from the push to ``window`` after it [m]"""
+    peak_com_deviation: float
+    """largest horizontal distance of the CoM from its reference [m]"""
+    max_foot_tilt: float
+    """[rad]"""
+    settle_time: float | None
+    """from the push until the ZMP stays within the tolerance [s]; None if never"""
+
+
 def push_response(
     log: SimulationLog, window: float = 2.0, settle_tolerance: float = 0.01
-) -> list[dict[str, Any]]:
+) -> list[PushResponse]:
     """What each push did: peak ZMP excursion, peak CoM deviation, time to settle, feet tilt.
 
     Settling time: from the start of the push until the measured ZMP stays
@@ -91,61 +109,126 @@ def push_response(
         m = (log.t >= p.time) & (log.t <= p.time + p.duration + window)
         if not np.any(m):
             continue
-        idx = np.flatnonzero(m)
-        settle = None
-        if not log.fell:
-            outside = np.flatnonzero(~(err[idx] <= settle_tolerance))
-            if outside.size == 0:
-                settle = 0.0
-            elif outside[-1] + 1 < idx.size:
-                settle = float(log.t[idx[outside[-1] + 1]] - p.time)
         out.append(
-            {
-                "time": p.time,
-                "impulse": p.impulse,
-                "direction": p.direction,
-                "duration": p.duration,
-                "peak_zmp_excursion": float(np.nanmax(err[m])),
-                "peak_com_deviation": float(np.nanmax(dev[m])),
-                "max_foot_tilt": float(np.nanmax(log.foot_tilt[m])),
-                "settle_time": settle,
-            }
+            PushResponse(
+                time=p.time,
+                impulse=p.impulse,
+                direction=p.direction,
+                duration=p.duration,
+                peak_zmp_excursion=float(np.nanmax(err[m])),
+                peak_com_deviation=float(np.nanmax(dev[m])),
+                max_foot_tilt=float(np.nanmax(log.foot_tilt[m])),
+                settle_time=None
+                if log.fell
+                else _settle_time(log.t[m], err[m], p.time, settle_tolerance),
+            )
         )
     return out
 
 
-def simulation_summary(log: SimulationLog, pattern: WalkingPattern) -> dict[str, Any]:
+def _settle_time(t: np.ndarray, err: np.ndarray, start: float, tolerance: float) -> float | None:
+    outside = np.flatnonzero(~(err <= tolerance))
+    if outside.size == 0:
+        return 0.0
+    if outside[-1] + 1 < t.size:
+        return float(t[outside[-1] + 1] - start)
+    return None
+
+
+@dataclass(frozen=True)
+class ZmpErrorSummary:
+    rms: float
+    max: float
+    rms_below_3hz: float
+    unit: str = "m"
+    of: str = (
+        "ZMP from the ankle F/T sensors against the ZMP reference "
+        "(rms_below_3hz: both low-passed at 3 Hz, zero phase)"
+    )
+
+
+@dataclass(frozen=True)
+class EstimatorSummary:
+    com_error_rms: float
+    """[m]"""
+    zmp_vs_contact_cop_rms: float
+    """[m]"""
+
+
+@dataclass(frozen=True)
+class StandingSummary:
+    """What matters standing: how far the ZMP strays, how the feet tilt [m, rad]."""
+
+    zmp_excursion_max: float
+    zmp_excursion_rms: float
+    com_deviation_max: float
+    max_foot_tilt: float
+    settle_time: float | None
+    """after the last push, as in ``pushes`` [s]; None without pushes or if never"""
+
+
+@dataclass(frozen=True)
+class SimulationSummary:
+    fell: bool
+    fall_time: float | None
+    duration: float
+    distance_walked: float
+    planned_distance: float
+    distance_ratio: float | None
+    zmp_error: ZmpErrorSummary
+    zmp_inside_support_share: float | None
+    min_zmp_margin: float | None
+    """smallest signed distance of the measured ZMP inside the support polygon [m]"""
+    estimator: EstimatorSummary
+    max_foot_tilt: float
+    real_time_factor: float
+    wall_time: float
+    pushes: list[PushResponse]
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.nanmean(x**2)))
+
+
+def simulation_summary(log: SimulationLog, pattern: WalkingPattern) -> SimulationSummary:
+    """The figures of a closed-loop run against its pattern."""
     err = zmp_errors(log)
-    low = low_frequency_zmp_error(log)
     planned = float(np.linalg.norm(pattern.com[-1, :2] - pattern.com[0, :2]))
     walked = float(np.linalg.norm(log.com_true[-1, :2] - log.com_true[0, :2]))
     inside = log.inside_margin[np.isfinite(log.inside_margin)]
-    return {
-        "fell": bool(log.fell),
-        "fall_time": log.fall_time,
-        "duration": float(log.t[-1]),
-        "distance_walked": walked,
-        "planned_distance": planned,
-        "distance_ratio": walked / planned if planned > 1e-6 else None,
-        "zmp_error": {
-            "rms": float(np.sqrt(np.nanmean(err**2))),
-            "max": float(np.nanmax(err)),
-            "rms_below_3hz": float(np.sqrt(np.mean(low**2))),
-            "unit": "m",
-            "of": "ZMP from the ankle F/T sensors against the ZMP reference "
-            "(rms_below_3hz: both low-passed at 3 Hz, zero phase)",
-        },
-        "zmp_inside_support_share": float(np.mean(inside > 0.0)) if inside.size else None,
-        "estimator": {
-            "com_error_rms": float(
-                np.sqrt(np.nanmean(np.sum((log.com_estimate - log.com_true) ** 2, axis=1)))
-            ),
-            "zmp_vs_contact_cop_rms": float(
-                np.sqrt(np.nanmean(np.sum((log.zmp_measured - log.cop_contact) ** 2, axis=1)))
-            ),
-        },
-        "max_foot_tilt": float(np.nanmax(log.foot_tilt)),
-        "real_time_factor": log.real_time_factor,
-        "wall_time": log.wall_time,
-        "pushes": push_response(log),
-    }
+    return SimulationSummary(
+        fell=bool(log.fell),
+        fall_time=log.fall_time,
+        duration=float(log.t[-1]),
+        distance_walked=walked,
+        planned_distance=planned,
+        distance_ratio=walked / planned if planned > 1e-6 else None,
+        zmp_error=ZmpErrorSummary(
+            rms=_rms(err),
+            max=float(np.nanmax(err)),
+            rms_below_3hz=_rms(low_frequency_zmp_error(log)),
+        ),
+        zmp_inside_support_share=float(np.mean(inside > 0.0)) if inside.size else None,
+        min_zmp_margin=float(inside.min()) if inside.size else None,
+        estimator=EstimatorSummary(
+            com_error_rms=_rms(np.linalg.norm(log.com_estimate - log.com_true, axis=1)),
+            zmp_vs_contact_cop_rms=_rms(np.linalg.norm(log.zmp_measured - log.cop_contact, axis=1)),
+        ),
+        max_foot_tilt=float(np.nanmax(log.foot_tilt)),
+        real_time_factor=log.real_time_factor,
+        wall_time=log.wall_time,
+        pushes=push_response(log),
+    )
+
+
+def standing_summary(log: SimulationLog, pushes: list[PushResponse]) -> StandingSummary:
+    """ZMP excursion, CoM deviation and foot tilt of a stand [m, rad]."""
+    err = zmp_errors(log)
+    dev = np.linalg.norm(log.com_true[:, :2] - log.com_ref[:, :2], axis=1)
+    return StandingSummary(
+        zmp_excursion_max=float(np.nanmax(err)),
+        zmp_excursion_rms=_rms(err),
+        com_deviation_max=float(np.nanmax(dev)),
+        max_foot_tilt=float(np.nanmax(log.foot_tilt)),
+        settle_time=pushes[-1].settle_time if pushes else None,
+    )

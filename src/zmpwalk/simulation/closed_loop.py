@@ -1,10 +1,10 @@
 """MuJoCo closed loop: the robot walks (or stands) with the balance controller.
 
 The physics steps at ``SimulationConfig.timestep`` (1 ms); the controller runs
-once per pattern sample (``pattern.dt``, 5 ms by default), so its rate is set
-by ``--dt``. Between controller ticks the servo targets ramp linearly from the
-reference of this tick to the next, with the resolved joint rates as velocity
-reference (a PD servo with velocity feed-forward).
+once per pattern sample (``pattern.dt``, 5 ms by default). Between controller
+ticks the servo targets follow a cubic Hermite curve from the reference of this
+tick to the next, matching the resolved joint rates at both ends, which are also
+the servos' velocity reference (a PD servo with velocity feed-forward).
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -20,72 +19,15 @@ import pinocchio as pin
 
 from zmpwalk.balance.controller import BalanceController, ControllerConfig, Measurement
 from zmpwalk.balance.estimation import FootSensor
+from zmpwalk.constants import CONTACT_FORCE, SIDES
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.pattern import WalkingPattern
 from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
 from zmpwalk.robots.model import RobotModel
+from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
 from zmpwalk.simulation.mujoco_model import MujocoRobot, SimulationConfig, build_mujoco
 
-SIDES = ("left", "right")
-CONTACT_FORCE = 10.0
-"""a foot carrying more than this normal force [N] is in contact"""
-DIRECTIONS = {"x": (1.0, 0.0), "-x": (-1.0, 0.0), "y": (0.0, 1.0), "-y": (0.0, -1.0)}
-
-
-@dataclass(frozen=True)
-class Push:
-    """A horizontal push on the body: ``impulse`` [N s] along ``direction`` (world), over ``duration`` [s]."""
-
-    time: float
-    impulse: float
-    direction: str
-    duration: float = 0.1
-
-    def validate(self) -> None:
-        if self.direction not in DIRECTIONS:
-            raise InvalidParameter(
-                "push-direction", f"must be one of {sorted(DIRECTIONS)}, got {self.direction!r}"
-            )
-        for name, v in (("push-impulse", self.impulse), ("push-time", self.time)):
-            if not math.isfinite(v) or v < 0:
-                raise InvalidParameter(name, f"must be a finite number >= 0, got {v!r}")
-        if not math.isfinite(self.duration) or self.duration <= 0:
-            raise InvalidParameter("push-duration", f"must be > 0, got {self.duration!r}")
-
-    def force(self) -> np.ndarray:
-        d = DIRECTIONS[self.direction]
-        f = self.impulse / self.duration
-        return np.array([f * d[0], f * d[1], 0.0])
-
-
-@dataclass(frozen=True)
-class SimulationLog:
-    """Recorded closed-loop run, one row per controller tick (world frame)."""
-
-    t: np.ndarray  # (K,)
-    base_position: np.ndarray  # (K, 3)
-    base_quaternion: np.ndarray  # (K, 4) x, y, z, w
-    com_true: np.ndarray  # (K, 3)
-    com_estimate: np.ndarray  # (K, 3)
-    zmp_measured: np.ndarray  # (K, 2) from the ankle F/T sensors
-    cop_contact: np.ndarray  # (K, 2) from MuJoCo's contact forces
-    zmp_ref: np.ndarray  # (K, 2)
-    com_ref: np.ndarray  # (K, 3)
-    normal_force: np.ndarray  # (K, 2) left, right [N]
-    foot_tilt: np.ndarray  # (K, 2) tilt of each sole from horizontal [rad]
-    inside_margin: (
-        np.ndarray
-    )  # (K,) signed distance of the measured ZMP inside the support polygon [m]
-    fell: bool
-    fall_time: float | None
-    wall_time: float  # [s] of controller and physics (rendering excluded)
-    pushes: tuple[Push, ...] = field(default_factory=tuple)
-
-    @property
-    def real_time_factor(self) -> float:
-        return float(self.t[-1] + (self.t[1] - self.t[0] if len(self.t) > 1 else 0.0)) / max(
-            self.wall_time, 1e-9
-        )
+__all__ = ["Push", "SimulationLog", "simulate"]
 
 
 def contact_cop(mj: MujocoRobot, data: mujoco.MjData) -> tuple[np.ndarray, float]:
@@ -139,8 +81,7 @@ def simulate(
 ) -> SimulationLog:
     """Run ``pattern`` on ``robot`` in MuJoCo; stop early when the robot falls."""
     sim_cfg = sim_config or SimulationConfig()
-    for p in pushes:
-        p.validate()
+    check_pushes(pushes, float(pattern.t[-1]))
     mj = mj or build_mujoco(robot, sim_cfg)
     m = mj.model
     n_sub = round(pattern.dt / m.opt.timestep)

@@ -1,0 +1,58 @@
+"""Units and meaning of every column of the result CSVs, in one place.
+
+``docs/results.md`` shows this table; ``summary.json`` carries it as ``units``.
+Every position and velocity is in the world frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+_XYZ = ("x", "y", "z")
+
+COLUMNS: dict[str, dict[str, str]] = {
+    "trajectory.csv": {
+        "t": "s: time",
+        **{f"com_{a}": "m: CoM position (pattern)" for a in _XYZ},
+        **{f"com_v{a}": "m/s: CoM velocity" for a in _XYZ},
+        **{f"com_a{a}": "m/s^2: CoM acceleration" for a in _XYZ},
+        "zmp_x": "m: cart-table ZMP of the pattern",
+        "zmp_y": "m: cart-table ZMP of the pattern",
+        "zmp_ref_x": "m: ZMP reference",
+        "zmp_ref_y": "m: ZMP reference",
+        **{f"{s}_{a}": "m: sole position" for s in ("left", "right") for a in _XYZ},
+        "left_yaw": "rad: sole heading",
+        "right_yaw": "rad: sole heading",
+        "phase": "text: support phase, double | left | right (the support foot)",
+    },
+    "joints.csv": {
+        "t": "s: time",
+        **{f"base_{a}": "m: base (root link) position" for a in _XYZ},
+        **{f"base_q{a}": "1: base orientation, unit quaternion" for a in (*_XYZ, "w")},
+        "<joint name>": "rad: one column per URDF joint",
+    },
+    "sim.csv": {
+        "t": "s: time",
+        **{f"base_{a}": "m: base position (MuJoCo)" for a in _XYZ},
+        **{f"base_q{a}": "1: base orientation, unit quaternion" for a in (*_XYZ, "w")},
+        **{f"com_{a}": "m: CoM (MuJoCo)" for a in _XYZ},
+        **{f"com_est_{a}": "m: the controller's CoM estimate" for a in _XYZ},
+        "zmp_x": "m: ZMP measured by the ankle F/T sensors",
+        "zmp_y": "m: ZMP measured by the ankle F/T sensors",
+        "cop_contact_x": "m: centre of pressure of MuJoCo's contact forces",
+        "cop_contact_y": "m: centre of pressure of MuJoCo's contact forces",
+        "zmp_ref_x": "m: ZMP reference",
+        "zmp_ref_y": "m: ZMP reference",
+        **{f"com_ref_{a}": "m: CoM reference" for a in _XYZ},
+        "fz_left": "N: ground normal force on the left foot",
+        "fz_right": "N: ground normal force on the right foot",
+        "tilt_left": "rad: tilt of the left sole from horizontal",
+        "tilt_right": "rad: tilt of the right sole from horizontal",
+        "zmp_margin": "m: signed distance of the measured ZMP inside the support polygon",
+    },
+}
+
+
+def units_block(files: Iterable[str]) -> dict[str, dict[str, str]]:
+    """The column table of ``files`` (names of result CSVs), for summary.json."""
+    return {name: COLUMNS[name] for name in files}

@@ -1,0 +1,85 @@
+"""What a closed-loop run records, and the pushes it applies: plain data, no simulator.
+
+Reading or plotting results needs these types but not MuJoCo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from zmpwalk.config import Config, param
+from zmpwalk.exceptions import InvalidParameter
+
+DIRECTIONS = {"x": (1.0, 0.0), "-x": (-1.0, 0.0), "y": (0.0, 1.0), "-y": (0.0, -1.0)}
+"""push directions in world and their unit vectors"""
+
+
+@dataclass(frozen=True)
+class Push(Config):
+    """A horizontal push on the body: ``impulse`` [N s] along ``direction`` (world), over ``duration`` [s]."""
+
+    time: float = param(flag="push-time", help="time of the push", unit="s", ge=0.0)
+    impulse: float = param(flag="push-impulse", help="impulse of the push", unit="N s", ge=0.0)
+    direction: str = param(
+        "x", "direction of the push (world)", choices=tuple(DIRECTIONS), flag="push-direction"
+    )
+    duration: float = param(0.1, "duration of each push", "s", gt=0.0, flag="push-duration")
+
+    def force(self) -> np.ndarray:
+        """The constant force applied during the push, world (3,) [N]."""
+        d = DIRECTIONS[self.direction]
+        f = self.impulse / self.duration
+        return np.array([f * d[0], f * d[1], 0.0])
+
+
+def check_pushes(pushes: tuple[Push, ...], run_duration: float) -> None:
+    """Refuse a push that would start after the run ends (``run_duration`` [s])."""
+    for p in pushes:
+        if p.time >= run_duration:
+            raise InvalidParameter(
+                "time",
+                f"a push at {p.time:g} s lies past the end of the run ({run_duration:.2f} s)",
+                owner=Push,
+            )
+
+
+@dataclass(frozen=True)
+class SimulationLog:
+    """Recorded closed-loop run, one row per controller tick (world frame, SI units)."""
+
+    t: np.ndarray
+    """time [s], (K,)"""
+    base_position: np.ndarray
+    """base (root link) position [m], (K, 3)"""
+    base_quaternion: np.ndarray
+    """base orientation, unit quaternion (x, y, z, w), (K, 4)"""
+    com_true: np.ndarray
+    """MuJoCo's CoM [m], (K, 3)"""
+    com_estimate: np.ndarray
+    """the controller's CoM estimate [m], (K, 3)"""
+    zmp_measured: np.ndarray
+    """ZMP from the ankle F/T sensors [m], (K, 2); NaN with no loaded foot"""
+    cop_contact: np.ndarray
+    """centre of pressure of MuJoCo's contact forces [m], (K, 2)"""
+    zmp_ref: np.ndarray
+    """ZMP reference [m], (K, 2)"""
+    com_ref: np.ndarray
+    """CoM reference [m], (K, 3)"""
+    normal_force: np.ndarray
+    """ground normal force on the left and right foot [N], (K, 2)"""
+    foot_tilt: np.ndarray
+    """tilt of each sole from horizontal [rad], (K, 2)"""
+    inside_margin: np.ndarray
+    """signed distance of the measured ZMP inside the support polygon [m], (K,)"""
+    fell: bool
+    fall_time: float | None
+    wall_time: float
+    """seconds of controller and physics (rendering excluded)"""
+    pushes: tuple[Push, ...] = field(default_factory=tuple)
+
+    @property
+    def real_time_factor(self) -> float:
+        dt = self.t[1] - self.t[0] if len(self.t) > 1 else 0.0
+        return float(self.t[-1] + dt) / max(self.wall_time, 1e-9)
