@@ -101,7 +101,7 @@ def test_plan_from_file_and_mpc(tmp_path) -> None:
         (["--com-height", "inf"], "com-height"),
         (["--step-length", "0.9"], "max_step_length"),
         (["--footsteps", "/no/such/file.yaml"], "footsteps file"),
-        (["--controller", "mpc", "--nc", "400"], "Nc"),
+        (["--controller", "mpc", "--nc", "400"], "--nc: must be <= Np"),
         (["--controller", "mpc", "--rw", "0"], "rw"),
         (["--controller", "mpc", "--rw", "1e-6"], "spectral radius"),
         (["--controller", "lqr"], "controller"),

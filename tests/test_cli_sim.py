@@ -90,13 +90,31 @@ def test_video_when_rendering_is_available(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("args", "match"),
     [
-        (["walk", "--k-c", "2"], "k_c: must be > omega_n"),
-        (["walk", "--k-p", "5"], "k_p: must be in (0, omega_n)"),
-        (["walk", "--foot-damping", "-1"], "foot-damping: must be a finite number >= 0"),
-        (["stand", "--push-impulse", "5"], "push-direction"),
+        (["walk", "--k-c", "2"], "--k-c: must be > omega_n"),
+        (["walk", "--k-p", "5"], "--k-p: must be in (0, omega_n)"),
+        (["walk", "--foot-damping", "-1"], "--foot-damping: must be >= 0"),
+        (["stand", "--push-impulse", "5"], "--push-time"),
+        (["stand", "--push-impulse", "5", "--push-time", "1"], "--push-direction"),
+        (
+            [
+                "stand",
+                "--push-impulse",
+                "5",
+                "--push-time",
+                "9",
+                "--push-direction",
+                "x",
+                "--duration",
+                "3",
+            ],
+            "past the end of the run",
+        ),
         (["stand", "--push-impulse", "5", "--push-direction", "up"], "push-direction"),
         (["stand", "--duration", "-1"], "duration"),
-        (["stand", "--push-impulse", "-5", "--push-direction", "x"], "push-impulse"),
+        (
+            ["stand", "--push-impulse", "-5", "--push-time", "1", "--push-direction", "x"],
+            "--push-impulse: must be >= 0",
+        ),
         (["plan", "--multibody-correction"], "needs a robot"),
     ],
 )

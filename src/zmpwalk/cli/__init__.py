@@ -1,0 +1,72 @@
+"""The ``zmpwalk`` command line: options derived from the library's configs.
+
+Every user error is one line ``error: <option>: <what broke>`` on stderr with
+exit code 2, no traceback, and no result file (results are published together
+only when a run succeeds).
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from zmpwalk.cli import commands
+from zmpwalk.cli.console import err_console
+from zmpwalk.cli.options import flag_of
+from zmpwalk.exceptions import InvalidParameter, ZmpwalkError
+
+__all__ = ["app", "main"]
+
+
+def message_of(err: ZmpwalkError) -> str:
+    """The one-line message of a library error, naming the option that set the field."""
+    if isinstance(err, InvalidParameter):
+        return f"{flag_of(err)}: {err.message}"
+    return str(err)
+
+
+def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn zmpwalk errors into a one-line message and exit code 2."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except ZmpwalkError as err:
+            err_console.print(f"[bold red]error:[/] {message_of(err)}")
+            raise SystemExit(2) from None
+
+    return wrapper
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 110})
+@click.version_option(package_name="zmpwalk")
+def app() -> None:
+    """zmpwalk: ZMP walking patterns, kinematic resolution and balance for humanoids."""
+
+
+for _command in (commands.plan, commands.walk, commands.stand, commands.plot):
+    assert _command.callback is not None
+    _command.callback = user_errors(_command.callback)
+    app.add_command(_command)
+
+
+def main() -> None:
+    """Entry point of the ``zmpwalk`` command."""
+    # MuJoCo picks its OpenGL backend when first imported: offscreen EGL unless set.
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        app.main(prog_name="zmpwalk", standalone_mode=False)
+    except click.exceptions.Abort:
+        err_console.print("aborted: no result written")
+        raise SystemExit(130) from None
+    except click.UsageError as err:
+        err_console.print(f"[bold red]error:[/] {err.format_message()}")
+        raise SystemExit(2) from None
+    except click.ClickException as err:
+        err_console.print(f"[bold red]error:[/] {err.format_message()}")
+        raise SystemExit(err.exit_code) from None

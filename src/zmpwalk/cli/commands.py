@@ -1,0 +1,203 @@
+"""The commands: plan, walk, stand, plot.
+
+Each builds the library's settings from its options (``cli.settings``), runs
+the pipeline (``zmpwalk.pipeline``), and writes every result file into a staging
+folder that is published only when the run has succeeded (``results.output``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+
+from zmpwalk.cli import settings as cli_settings
+from zmpwalk.cli.console import report_plan, report_simulation, stage_progress
+from zmpwalk.cli.options import GroupedCommand, Values, option, with_options
+from zmpwalk.footsteps import standing as standing_plan
+from zmpwalk.results.output import ResultSet, check_out_dir
+
+
+@click.command(cls=GroupedCommand)
+@with_options(*cli_settings.WALK, *cli_settings.PATTERN, *cli_settings.CONTROLLER)
+@cli_settings.footsteps_option
+@cli_settings.standing_option
+@cli_settings.controller_option
+@cli_settings.robot_option(None)
+@cli_settings.out_option("out/plan")
+def plan(
+    values: Values,
+    footsteps: Path | None,
+    standing: float,
+    controller: str,
+    robot_name: str | None,
+    out_dir: str,
+) -> None:
+    """Plan a walk: footsteps -> ZMP reference -> CoM (-> joints with --robot)."""
+    from zmpwalk.pipeline import plan_run
+    from zmpwalk.results.files import write_json
+    from zmpwalk.results.summary import (
+        PlanSummary,
+        correction_summary,
+        ik_summary,
+        pattern_summary,
+        robot_summary,
+    )  # fmt: skip
+
+    check_out_dir(out_dir)
+    robot = _load_robot(robot_name) if robot_name else None
+    desc = robot.description if robot else cli_settings.robot_description(None)
+    footstep_plan = cli_settings.footstep_plan(values, footsteps, standing)
+    cfg = cli_settings.pattern_config(values, controller, desc)
+    with stage_progress() as progress:
+        planned = plan_run(
+            footstep_plan, cfg, robot, values["multibody_correction"], progress.stage
+        )
+        summary = PlanSummary(
+            pattern=pattern_summary(planned.pattern),
+            robot=robot_summary(robot) if robot else None,
+            ik=ik_summary(planned.joints) if planned.joints is not None else None,
+            multibody_zmp=correction_summary(planned.correction) if planned.correction else None,
+        ).to_dict()
+        progress.stage("writing results")
+        with ResultSet(out_dir) as results:
+            _write_pattern_files(results, planned)
+            write_json(results.path("summary.json"), summary)
+            _draw(results)
+            report_plan(summary)
+            results.publish(progress.wrote)
+
+
+def _load_robot(name: str) -> Any:
+    from zmpwalk.robots import load_robot
+
+    return load_robot(name)
+
+
+def _write_pattern_files(results: ResultSet, planned: Any) -> None:
+    from zmpwalk.results.joint_files import write_joints_csv
+    from zmpwalk.results.pattern_files import write_trajectory_csv
+
+    before = planned.correction.zmp_before if planned.correction else None
+    write_trajectory_csv(results.path("trajectory.csv"), planned.pattern, before)
+    if planned.joints is not None:
+        write_joints_csv(results.path("joints.csv"), planned.joints)
+
+
+def _draw(results: ResultSet) -> None:
+    from zmpwalk.results.plots import plot_run
+
+    plot_run(results.staging)
+
+
+@click.command(cls=GroupedCommand)
+@with_options(
+    *cli_settings.WALK,
+    *cli_settings.PATTERN,
+    *cli_settings.CONTROLLER,
+    *cli_settings.STABILIZER,
+    *cli_settings.PUSHES,
+)
+@cli_settings.footsteps_option
+@cli_settings.standing_option
+@cli_settings.controller_option
+@cli_settings.dance_option
+@cli_settings.robot_option("bundled")
+@cli_settings.out_option("out/walk")
+def walk(
+    values: Values,
+    footsteps: Path | None,
+    standing: float,
+    controller: str,
+    dance: bool,
+    robot_name: str,
+    out_dir: str,
+) -> None:
+    """Plan, resolve and walk in MuJoCo with the stabilizer (trajectory, joints, sim.csv, summary, walk.png, video)."""
+    check_out_dir(out_dir)
+    robot = _load_robot(robot_name)
+    footstep_plan = cli_settings.footstep_plan(values, footsteps, standing)
+    cfg = cli_settings.pattern_config(values, controller, robot.description)
+    run_settings = cli_settings.run_settings(values, cfg, dance, values["multibody_correction"])
+    _simulate("walk", footstep_plan, run_settings, robot, out_dir)
+
+
+_STAND_PATTERN = tuple(o for o in cli_settings.PATTERN if o.name != "step_height")
+_STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
+
+
+@click.command(cls=GroupedCommand)
+@with_options(*_STAND_WIDTH, *_STAND_PATTERN, *cli_settings.STABILIZER, *cli_settings.PUSHES)
+@option(
+    "--duration", group="walk", type=float, default=5.0, show_default=True,
+    sets=("duration",), help="standing time [s] (> 0)",
+)  # fmt: skip
+@cli_settings.dance_option
+@cli_settings.robot_option("bundled")
+@cli_settings.out_option("out/stand")
+def stand(values: Values, duration: float, dance: bool, robot_name: str, out_dir: str) -> None:
+    """Balance in place in MuJoCo; optional pushes (push recovery) and arm rhythm (--dance)."""
+    from zmpwalk.exceptions import InvalidParameter
+
+    check_out_dir(out_dir)
+    if not duration > 0 or duration != duration:
+        raise InvalidParameter("duration", f"must be > 0 s, got {duration!r}")
+    robot = _load_robot(robot_name)
+    footstep_plan = standing_plan(values["step_width"], duration)
+    cfg = cli_settings.pattern_config(values, "preview", robot.description)
+    _simulate("stand", footstep_plan, cli_settings.run_settings(values, cfg, dance), robot, out_dir)
+
+
+def _simulate(command: str, footstep_plan: Any, settings: Any, robot: Any, out_dir: str) -> None:
+    """Run the closed loop, then write and publish every result file."""
+    from zmpwalk.pipeline import simulate_run
+    from zmpwalk.results.files import write_json
+    from zmpwalk.results.sim_files import write_sim_csv
+    from zmpwalk.results.summary import run_summary
+
+    with stage_progress() as progress:
+        run = simulate_run(footstep_plan, settings, robot, progress.stage, progress.tick)
+        summary = run_summary(run, robot, command)
+        with ResultSet(out_dir) as results:
+            _write_pattern_files(results, run.planned)
+            write_sim_csv(results.path("sim.csv"), run.log)
+            video, note = _video(run, results, progress)
+            data = summary.to_dict()
+            data.update(video=video, video_note=note)
+            write_json(results.path("summary.json"), data)
+            progress.stage("figures")
+            _draw(results)
+            report_simulation(data)
+            results.publish(progress.wrote)
+
+
+def _video(run: Any, results: ResultSet, progress: Any) -> tuple[str | None, str | None]:
+    """Write the run's video; its final path and, when there is none, why."""
+    if run.video_frames is None:
+        why = run.video_problem or "video off"
+        if why == "video off":
+            return None, "no video (--no-video)"
+        return None, f"no video: offscreen rendering unavailable ({why})"
+    progress.stage("video")
+    written = run.video_frames.write(results.path("walk.gif"))
+    if written is None:
+        return None, "no video: no frames were recorded"
+    return str(results.out_dir / Path(written).name), None
+
+
+@click.command()
+@click.argument("run_dir", type=click.Path(path_type=Path))
+def plot(run_dir: Path) -> None:
+    """Redraw the figures of a run folder from its CSVs and summary.json."""
+    from zmpwalk.exceptions import InvalidParameter
+    from zmpwalk.results.plots import plot_run
+
+    if not (run_dir / "summary.json").is_file():
+        raise InvalidParameter("run_dir", f"{run_dir} holds no summary.json of a zmpwalk run")
+    with ResultSet(run_dir) as results:
+        plot_run(run_dir, results.staging)
+        for p in results.staging.iterdir():
+            p.replace(run_dir / p.name)
+            click.echo(f"  wrote {run_dir / p.name}")
+        results.discard()

@@ -1,0 +1,108 @@
+"""What the command line prints: stage progress, the files written, a run's figures."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeRemainingColumn
+
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+out_console = Console(highlight=False, soft_wrap=True)
+
+
+class StageProgress:
+    """One bar for the whole run on a terminal; plain stage lines otherwise."""
+
+    def __init__(self, progress: Progress | None) -> None:
+        self.progress = progress
+        self.task: TaskID | None = None
+
+    def stage(self, name: str) -> None:
+        if self.progress is None:
+            err_console.print(f"zmpwalk: {name}")
+            return
+        if self.task is None:
+            self.task = self.progress.add_task(name, total=None)
+        self.progress.update(self.task, description=name, total=None, completed=0)
+
+    def tick(self, k: int, n: int) -> None:
+        if self.progress is not None and self.task is not None and k % 20 == 0:
+            self.progress.update(self.task, total=n, completed=k + 1)
+
+    def wrote(self, path: Path) -> None:
+        out_console.print(f"  wrote {path}")
+
+
+@contextmanager
+def stage_progress() -> Iterator[StageProgress]:
+    """A :class:`StageProgress` on stderr, transient on a terminal."""
+    if not err_console.is_terminal:
+        yield StageProgress(None)
+        return
+    columns = (
+        TextColumn("{task.description:<22}"), BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"), TimeRemainingColumn(),
+    )  # fmt: skip
+    with Progress(*columns, console=err_console, transient=True) as progress:
+        yield StageProgress(progress)
+
+
+def report_plan(summary: dict[str, Any]) -> None:
+    err = summary["zmp_tracking_error"]
+    ctrl = summary["inputs"]["controller"]["name"]
+    out_console.print(
+        f"planned {summary['n_steps']} steps over {summary['duration']:.2f} s with the {ctrl} "
+        f"controller: ZMP tracking error max {err['max'] * 1e3:.2f} mm, "
+        f"spectral radius {summary['spectral_radius']:.6f}"
+    )
+
+
+def _mm(x: float | None) -> str:
+    return "n/a" if x is None else f"{x * 1e3:.1f} mm"
+
+
+def report_simulation(summary: dict[str, Any]) -> None:
+    """The run's figures: walking distance or standing excursion, ZMP, pushes."""
+    s = summary["simulation"]
+    state = f"FELL at {s['fall_time']:.2f} s" if s["fell"] else "did not fall"
+    z = s["zmp_error"]
+    inside = 100 * (s["zmp_inside_support_share"] or 0)
+    if summary["command"] == "stand":
+        st = summary["standing"]
+        head = (
+            f"stand: {state} over {s['duration']:.2f} s; ZMP excursion max {_mm(st['zmp_excursion_max'])} "
+            f"(RMS {_mm(st['zmp_excursion_rms'])}); CoM deviation max {_mm(st['com_deviation_max'])}; "
+            f"max foot tilt {math.degrees(st['max_foot_tilt']):.2f} deg"
+        )
+    else:
+        head = (
+            f"walk: {state}; walked {s['distance_walked']:.3f} of {s['planned_distance']:.3f} m; "
+            f"ZMP error RMS {_mm(z['rms'])} ({_mm(z['rms_below_3hz'])} below 3 Hz), max {_mm(z['max'])}"
+        )
+    out_console.print(
+        f"{head}; ZMP inside the support polygon {inside:.1f}% of the time; "
+        f"{s['real_time_factor']:.1f}x real time"
+    )
+    for push in s["pushes"]:
+        out_console.print("  " + _push_line(push, summary["command"]))
+    if summary.get("video_note"):
+        out_console.print(f"  {summary['video_note']}")
+
+
+def _push_line(push: dict[str, Any], command: str) -> str:
+    if command == "walk":
+        settle = "(settling is measured standing)"
+    elif push["settle_time"] is None:
+        settle = "did not settle within 2 s"
+    else:
+        settle = f"settled in {push['settle_time']:.2f} s"
+    return (
+        f"push {push['impulse']:g} N s along {push['direction']} at {push['time']:g} s: peak ZMP "
+        f"excursion {push['peak_zmp_excursion'] * 1e3:.0f} mm, max foot tilt "
+        f"{math.degrees(push['max_foot_tilt']):.1f} deg, {settle}"
+    )

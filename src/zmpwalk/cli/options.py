@@ -1,0 +1,155 @@
+"""Command-line options derived from the configuration dataclasses.
+
+An option bound to a config field takes its flag, type, default, help, unit,
+bounds and choices from the field's :class:`~zmpwalk.config.Param`. The library
+validates; the command line only maps a field back to its flag, in
+:func:`flag_of`, to say which option broke which bound.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import click
+
+from zmpwalk.config import default_of, field_param
+from zmpwalk.exceptions import InvalidParameter
+
+GROUPS = ("walk", "pattern", "controller", "robot", "simulation", "pushes", "output")
+"""the help's option groups, in this order"""
+
+_FLAGS: dict[tuple[type | None, str], str] = {}
+"""(config class, field) -> flag, for the options of every command"""
+
+
+class GroupedOption(click.Option):
+    """A click option shown under ``group`` in the help."""
+
+    def __init__(self, *args: Any, group: str = "output", **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.group = group
+
+
+class GroupedCommand(click.Command):
+    """A command whose help lists its options by group."""
+
+    def format_options(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        groups: dict[str, list[tuple[str, str]]] = {}
+        for p in self.get_params(ctx):
+            record = p.get_help_record(ctx)
+            if record is not None:
+                groups.setdefault(getattr(p, "group", "other"), []).append(record)
+        order = {g: i for i, g in enumerate(GROUPS)}
+        for group in sorted(groups, key=lambda g: order.get(g, len(order))):
+            with formatter.section(f"{group.capitalize()} options"):
+                formatter.write_dl(groups[group])
+
+
+def remember_flag(flag: str, field: str, owner: type | None = None) -> None:
+    """Record that ``--flag`` sets ``field`` (of ``owner``), for error messages."""
+    _FLAGS[(owner, field)] = flag
+    _FLAGS.setdefault((None, field), flag)
+
+
+def flag_of(err: InvalidParameter) -> str:
+    """The flag that sets the field an error names (the field itself if no flag does)."""
+    return _FLAGS.get((err.owner, err.field)) or _FLAGS.get((None, err.field)) or err.field
+
+
+def _value_type(f: dataclasses.Field[Any]) -> type:
+    """int, float, bool or str from a field's annotation (``float | None`` -> float)."""
+    text = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", "str")
+    names = [t.strip() for t in text.split("|") if t.strip() != "None"]
+    return {"int": int, "float": float, "bool": bool}.get(names[0] if names else "", str)
+
+
+@dataclass(frozen=True)
+class FieldOption:
+    """A command-line option bound to field ``name`` of config class ``cls``."""
+
+    cls: type
+    name: str
+    group: str
+    default: Any = "<field default>"
+    """overrides the field's default (None: decided later, see ``default_text``)"""
+    default_text: str | None = None
+    multiple: bool = False
+
+    @property
+    def flag(self) -> str:
+        p = field_param(next(f for f in dataclasses.fields(self.cls) if f.name == self.name))
+        return (p.flag if p and p.flag else self.name.replace("_", "-")).lower()
+
+    @property
+    def dest(self) -> str:
+        return self.flag.replace("-", "_")
+
+    def decorator(self) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+        f = next(f for f in dataclasses.fields(self.cls) if f.name == self.name)
+        p = field_param(f)
+        assert p is not None, f"{self.cls.__name__}.{self.name} has no param()"
+        kind = _value_type(f)
+        default = self.default
+        if default == "<field default>":
+            try:
+                default = default_of(self.cls, self.name)
+            except KeyError:
+                default = None
+        unit = f" [{p.unit}]" if p.unit else ""
+        bounds = f" ({p.bounds_text()})" if p.bounds_text() else ""
+        kwargs: dict[str, Any] = {"group": self.group, "help": f"{p.help}{unit}{bounds}"}
+        decls = [f"--{self.flag}", self.dest]
+        if kind is bool and not self.multiple:
+            decls = [f"--{self.flag}/--no-{self.flag}", self.dest]
+        elif p.choices is not None:
+            kwargs["type"] = click.Choice([str(c) for c in p.choices])
+        else:
+            kwargs["type"] = kind
+        if self.multiple:
+            kwargs["multiple"] = True
+        else:
+            kwargs["default"] = default
+            kwargs["show_default"] = self.default_text or (default is not None)
+        remember_flag(f"--{self.flag}", self.name, self.cls)
+        return click.option(*decls, cls=GroupedOption, **kwargs)
+
+
+def option(*decls: str, group: str, sets: tuple[str, ...] = (), **kwargs: Any) -> Any:
+    """A plain grouped option; ``sets`` names the fields it sets (for error messages)."""
+    for name in sets:
+        remember_flag(decls[0].split("/")[0], name)
+    return click.option(*decls, cls=GroupedOption, group=group, **kwargs)
+
+
+class Values(dict[str, Any]):
+    """The parsed options of a command, by destination name."""
+
+    def of(self, cls: type, specs: tuple[FieldOption, ...]) -> dict[str, Any]:
+        """Keyword arguments of ``cls`` from the options bound to it (unset ones left out)."""
+        return {
+            s.name: self[s.dest]
+            for s in specs
+            if s.cls is cls and s.dest in self and self[s.dest] is not None
+        }
+
+
+def with_options(*specs: FieldOption) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Add the options of ``specs``; the command receives them as ``values: Values``."""
+    dests = {s.dest for s in specs}
+
+    def wrap(command: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(command)
+        def wrapper(**kwargs: Any) -> Any:
+            values = Values({k: kwargs.pop(k) for k in list(kwargs) if k in dests})
+            return command(values=values, **kwargs)
+
+        decorated: Callable[..., Any] = wrapper
+        for spec in reversed(specs):
+            decorated = spec.decorator()(decorated)
+        return decorated
+
+    return wrap

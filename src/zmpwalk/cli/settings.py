@@ -1,0 +1,171 @@
+"""The options of each command, and the library settings built from them.
+
+Each option is a field of a library config (:class:`FieldOption`); the few that
+are not (a file, a choice of class, a shorthand) are declared here with the fields
+they set.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+
+from zmpwalk.balance.controller import ArmMotion, ControllerConfig
+from zmpwalk.balance.foot_damping import FootDampingGains
+from zmpwalk.balance.stabilizer import StabilizerGains
+from zmpwalk.cli.options import FieldOption, Values, option
+from zmpwalk.exceptions import InvalidParameter
+from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
+from zmpwalk.pattern import CONTROLLERS, TRACKERS, PatternConfig
+from zmpwalk.pipeline import RunSettings
+from zmpwalk.reference.gait import GaitConfig
+from zmpwalk.robots.description import RobotDescription, load_description
+from zmpwalk.simulation.log import Push
+from zmpwalk.tracking.mpc import MpcConfig
+from zmpwalk.tracking.preview import PreviewConfig
+
+ROBOT_DEFAULT = "the robot's"
+
+WALK = (
+    FieldOption(StandardWalk, "steps", "walk"),
+    FieldOption(StandardWalk, "step_length", "walk"),
+    FieldOption(StandardWalk, "step_width", "walk"),
+    FieldOption(StandardWalk, "turn", "walk"),
+    FieldOption(StandardWalk, "sideways", "walk"),
+    FieldOption(StepTiming, "single_support", "walk"),
+    FieldOption(StepTiming, "double_support", "walk"),
+)
+PATTERN = (
+    FieldOption(PatternConfig, "com_height", "pattern", default=None, default_text=ROBOT_DEFAULT),
+    FieldOption(PatternConfig, "dt", "pattern"),
+    FieldOption(GaitConfig, "step_height", "pattern"),
+)
+CONTROLLER = (
+    FieldOption(PreviewConfig, "preview_time", "controller"),
+    FieldOption(MpcConfig, "Np", "controller"),
+    FieldOption(MpcConfig, "Nc", "controller"),
+    FieldOption(MpcConfig, "Nl", "controller"),
+    FieldOption(MpcConfig, "r_w", "controller"),
+    FieldOption(MpcConfig, "terminal_cost", "controller"),
+    FieldOption(RunSettings, "multibody_correction", "controller"),
+)
+STABILIZER = (
+    FieldOption(ControllerConfig, "stabilizer", "simulation"),
+    FieldOption(StabilizerGains, "k_c", "simulation"),
+    FieldOption(StabilizerGains, "k_p", "simulation"),
+    FieldOption(FootDampingGains, "damping", "simulation"),
+    FieldOption(ArmMotion, "amplitude", "simulation"),
+    FieldOption(ArmMotion, "frequency", "simulation"),
+    FieldOption(RunSettings, "video", "output"),
+)
+PUSHES = (
+    FieldOption(Push, "time", "pushes", multiple=True),
+    FieldOption(Push, "impulse", "pushes", multiple=True),
+    FieldOption(Push, "direction", "pushes", multiple=True),
+    FieldOption(Push, "duration", "pushes"),
+)
+
+footsteps_option = option(
+    "--footsteps", group="walk", default=None, type=Path, sets=("footsteps",),
+    help="footstep plan file (YAML/JSON); replaces the walk options",
+)  # fmt: skip
+standing_option = option(
+    "--standing", group="walk", type=float, default=1.0, show_default=True,
+    sets=("initial_standing", "final_standing"),
+    help="standing time at the start and at the end [s] (>= 0)",
+)  # fmt: skip
+controller_option = option(
+    "--controller", group="controller", type=click.Choice(CONTROLLERS),
+    default="preview", show_default=True, help="ZMP tracker",
+)  # fmt: skip
+dance_option = option(
+    "--dance", "dance", group="simulation", is_flag=True, sets=("arm_motion",),
+    help="move the arms to a rhythm while balancing (hand tasks embedded in the CoM Jacobian)",
+)  # fmt: skip
+
+
+def robot_option(default: str | None) -> Any:
+    return option(
+        "--robot", "robot_name", group="robot", type=str, default=default,
+        show_default=default is not None, sets=("robot",),
+        help="'bundled', 'talos' (needs zmpwalk[robots]) or a robot description YAML",
+    )  # fmt: skip
+
+
+def out_option(default: str) -> Any:
+    return option(
+        "--out", "out_dir", group="output", type=str, default=default, show_default=True,
+        sets=("out",), help="output folder (its earlier zmpwalk results are replaced)",
+    )  # fmt: skip
+
+
+def footstep_plan(values: Values, footsteps: Path | None, standing: float) -> FootstepPlan:
+    """The plan: from a file, else from the walk options."""
+    if footsteps is not None:
+        return load_plan(footsteps)
+    timing = StepTiming(
+        **values.of(StepTiming, WALK), initial_standing=standing, final_standing=standing
+    )
+    return StandardWalk(**values.of(StandardWalk, WALK)).plan(timing)
+
+
+def pattern_config(values: Values, controller: str, robot: RobotDescription) -> PatternConfig:
+    """The pattern settings; the robot gives the CoM height and the soles by default."""
+    kwargs = values.of(PatternConfig, PATTERN)
+    kwargs.setdefault("com_height", robot.com_height)
+    tracker_cls = TRACKERS[controller]
+    return PatternConfig(
+        **kwargs,
+        gait=GaitConfig(**values.of(GaitConfig, PATTERN)),
+        tracker=tracker_cls(**values.of(tracker_cls, CONTROLLER)),
+        sole=robot.soles["left"].shape,
+    )
+
+
+def pushes(values: Values) -> tuple[Push, ...]:
+    """The pushes: one time, impulse and direction each."""
+    times, impulses, directions = (
+        values["push_time"],
+        values["push_impulse"],
+        values["push_direction"],
+    )
+    n = max(len(times), len(impulses), len(directions))
+    for name, given in (("time", times), ("impulse", impulses), ("direction", directions)):
+        if len(given) != n:
+            raise InvalidParameter(
+                name, f"give one per push: {_count(n, 'push')}, {len(given)} given", owner=Push
+            )
+    return tuple(
+        Push(time=t, impulse=j, direction=d, duration=values["push_duration"])
+        for t, j, d in zip(times, impulses, directions, strict=True)
+    )
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "es" if word.endswith("sh") else "s")
+
+
+def run_settings(
+    values: Values, pattern: PatternConfig, dance: bool, multibody: bool = False
+) -> RunSettings:
+    """The settings of a walk or stand."""
+    controller = ControllerConfig(
+        stabilizer=values["stabilizer"],
+        gains=StabilizerGains(**values.of(StabilizerGains, STABILIZER)),
+        foot_damping=FootDampingGains(**values.of(FootDampingGains, STABILIZER)),
+        arm_motion=ArmMotion(**values.of(ArmMotion, STABILIZER)) if dance else None,
+    )
+    return RunSettings(
+        pattern=pattern,
+        controller=controller,
+        pushes=pushes(values),
+        multibody_correction=multibody,
+        video=values["video"],
+    )
+
+
+def robot_description(name: str | None) -> RobotDescription:
+    """The description of ``name`` (the bundled robot's when None), without building models."""
+    return load_description(name or "bundled")
