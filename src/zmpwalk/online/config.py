@@ -1,0 +1,91 @@
+"""Settings of the walking QP (online walker and fixed-plan mode)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from zmpwalk.config import Config, param
+from zmpwalk.constants import GRAVITY
+from zmpwalk.exceptions import InvalidParameter
+
+BACKENDS: tuple[str, ...] = ("daqp", "quadprog", "proxqp", "osqp")
+"""qpsolvers backends the walking QP is tested with (daqp measured fastest here)"""
+
+
+def _check_period_multiple(name: str, value: float, base_name: str, base: float) -> int:
+    """Return ``value / base`` as an integer, or raise naming ``name``."""
+    n = round(value / base)
+    if n < 1 or abs(n * base - value) > 1e-9 * max(1.0, value):
+        raise InvalidParameter(
+            name, f"must be a whole multiple of {base_name} = {base:g} s, got {value:g} s"
+        )
+    return n
+
+
+@dataclass(frozen=True)
+class QpMpcConfig(Config):
+    """The linear MPC of the walk: cart-table model, horizon, weights, solver."""
+
+    sampling_period: float = param(
+        0.1, "MPC sampling period T: the jerk is held over it", "s", gt=0.0, le=0.5
+    )
+    horizon: int = param(16, "MPC horizon N (samples of T)", "", ge=2, le=100, integer=True)
+    dt: float = param(0.005, "control tick: output sample period", "s", gt=0.0)
+    com_height: float = param(0.8, "constant CoM height z_c", "m", gt=0.0)
+    gravity: float = param(GRAVITY, "gravity g", "m/s^2", gt=0.0)
+    backend: str = param("daqp", "qpsolvers backend of the walking QP", choices=BACKENDS)
+    velocity_weight: float = param(1.0, "weight on the CoM velocity error", "s^2/m^2", ge=0.0)
+    velocity_window: int = param(
+        2,
+        "steps the velocity error is averaged over (0: the velocity at each sample)",
+        "",
+        ge=0,
+        integer=True,
+    )
+    zmp_weight: float = param(
+        1e-2, "weight on the ZMP distance to the support-foot centre", "1/m^2", ge=0.0
+    )
+    jerk_weight: float = param(1e-6, "weight on the CoM jerk", "s^6/m^2", gt=0.0)
+    footstep_weight: float = param(
+        1.0, "weight pulling each planned step to its nominal placement", "1/m^2", gt=0.0
+    )
+    terminal_weight: float = param(
+        0.0, "weight on the capture point (DCM) distance to the last ZMP target", "1/m^2", ge=0.0
+    )
+    zmp_margin: float = param(1e-3, "ZMP safety margin inside the sole edges", "m", ge=0.0)
+    step_width: float = param(0.2, "nominal lateral distance between the soles", "m", gt=0.0)
+    step_height: float = param(0.05, "swing-foot apex height", "m", ge=0.0)
+    first_transfer: float = param(
+        0.6, "double support before the first step from standing (the CoM shifts)", "s", gt=0.0
+    )
+    stop_tolerance: float = param(
+        0.02, "a step this close to side by side ends the walk when commanded to stop", "m", gt=0.0
+    )
+    warm_start: bool = param(True, "warm-start the solver from the shifted last solution")
+
+    def check(self) -> None:
+        _check_period_multiple("sampling_period", self.sampling_period, "dt", self.dt)
+
+    @property
+    def ticks_per_sample(self) -> int:
+        """Control ticks per MPC sample, T / dt."""
+        return round(self.sampling_period / self.dt)
+
+
+@dataclass(frozen=True)
+class FixedPlanConfig(Config):
+    """The walking QP on a given footstep plan: ZMP tracking under the polygon constraints."""
+
+    sampling_period: float = param(
+        0.1, "MPC sampling period T: the jerk is held over it", "s", gt=0.0, le=0.5
+    )
+    horizon: int = param(16, "MPC horizon N (samples of T)", "", ge=2, le=100, integer=True)
+    backend: str = param("daqp", "qpsolvers backend of the walking QP", choices=BACKENDS)
+    zmp_weight: float = param(
+        1.0, "weight on the ZMP error to the plan's reference", "1/m^2", gt=0.0
+    )
+    jerk_weight: float = param(1e-6, "weight on the CoM jerk", "s^6/m^2", gt=0.0)
+    terminal_weight: float = param(
+        1.0, "weight on the capture point (DCM) distance to the last ZMP target", "1/m^2", ge=0.0
+    )
+    zmp_margin: float = param(1e-3, "ZMP safety margin inside the sole edges", "m", ge=0.0)

@@ -1,0 +1,528 @@
+"""Online walking: velocity commands in, CoM and feet out, one control tick at a time.
+
+Every sampling period T the walker solves the walking QP (:mod:`zmpwalk.online.qp`)
+from the current CoM state (the planned one, or a measured one) and applies its first
+jerk for T, integrated exactly at the control tick dt. The phase timeline is the one
+of :mod:`zmpwalk.reference.gait`: standing (double support, feet side by side), then
+per step a double-support transfer and a single support, and at a stop a final
+transfer to the feet midpoint and standing again.
+
+Frames: the command ``(vx, vy, wz)`` is in the heading frame (x forward along the
+walker's heading, y to its left) [m/s, m/s, rad/s]; every output is in world.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from zmpwalk.constants import Side
+from zmpwalk.exceptions import InvalidParameter, check_finite
+from zmpwalk.footsteps.footstep import Footstep, SoleShape, StepLimits, StepTiming
+from zmpwalk.online.config import QpMpcConfig, _check_period_multiple
+from zmpwalk.online.qp import Prediction, QpResult, QpWeights, WalkingQp, ds, ss
+from zmpwalk.planar import wrap_angle
+
+MID = ((0, 0.5), (1, 0.5))
+E0 = ((0, 1.0),)
+E1 = ((1, 1.0),)
+
+
+@dataclass(frozen=True)
+class CoMState:
+    """A CoM state in world: position (x, y) [m], velocity [m/s], acceleration [m/s^2].
+
+    ``acceleration`` None keeps the walker's planned acceleration (a measurement
+    usually gives position and velocity only).
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray | None = None
+
+
+class WalkerTick(NamedTuple):
+    """The walker at the end of one control tick (world frame)."""
+
+    t: float
+    """time [s]"""
+    com: np.ndarray
+    """CoM position (x, y, z) [m], (3,)"""
+    com_vel: np.ndarray
+    """CoM velocity [m/s], (3,)"""
+    com_acc: np.ndarray
+    """CoM acceleration [m/s^2], (3,)"""
+    zmp: np.ndarray
+    """cart-table ZMP c - (z_c/g) c'' [m], (2,)"""
+    left_foot: np.ndarray
+    """left sole pose (x, y, z, yaw) [m, rad], (4,)"""
+    right_foot: np.ndarray
+    """right sole pose (x, y, z, yaw) [m, rad], (4,)"""
+    left_foot_vel: np.ndarray
+    """left sole velocity (vx, vy, vz, yaw rate) [m/s, rad/s], (4,)"""
+    right_foot_vel: np.ndarray
+    """right sole velocity, (4,)"""
+    phase: str
+    """'double', or the support foot 'left' / 'right'"""
+    replanned: bool
+    """whether the QP was solved at the start of this tick"""
+
+
+class Landing(NamedTuple):
+    """A footstep as it landed: time [s], side, sole centre (x, y) and yaw in world."""
+
+    t_land: float
+    side: str
+    x: float
+    y: float
+    yaw: float
+
+
+def _quintic(
+    p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray, D: float
+) -> np.ndarray:
+    """Coefficients (6, k) of the quintic from (p0, v0, a0) to (p1, 0, 0) in time D."""
+    h = p1 - p0
+    c = np.empty((6, p0.shape[0]))
+    c[0], c[1], c[2] = p0, v0, 0.5 * a0
+    c[3] = (20.0 * h - 12.0 * v0 * D - 3.0 * a0 * D * D) / (2.0 * D**3)
+    c[4] = (-30.0 * h + 16.0 * v0 * D + 3.0 * a0 * D * D) / (2.0 * D**4)
+    c[5] = (12.0 * h - 6.0 * v0 * D - a0 * D * D) / (2.0 * D**5)
+    return c
+
+
+class OnlineWalker:
+    """Velocity-commanded walking with footsteps placed by the walking QP.
+
+    ``start`` is the initial heading frame (x, y, yaw) in world: the feet stand side
+    by side about it, ``config.step_width`` apart, the CoM above their midpoint.
+    """
+
+    def __init__(
+        self,
+        config: QpMpcConfig | None = None,
+        timing: StepTiming | None = None,
+        sole: SoleShape | None = None,
+        limits: StepLimits | None = None,
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        self.config = cfg = config or QpMpcConfig()
+        self.timing = timing or StepTiming()
+        self.sole = sole or SoleShape()
+        self.limits = limits or StepLimits()
+        T = cfg.sampling_period
+        self._s = cfg.ticks_per_sample
+        self._n_ds = _check_period_multiple(
+            "double_support", self.timing.double_support, "sampling_period", T
+        )
+        self._n_ss = _check_period_multiple(
+            "single_support", self.timing.single_support, "sampling_period", T
+        )
+        self._n_first = _check_period_multiple(
+            "first_transfer", cfg.first_transfer, "sampling_period", T
+        )
+        self.step_period = self.timing.single_support + self.timing.double_support
+        self.prediction = Prediction(
+            T,
+            cfg.horizon,
+            cfg.com_height,
+            cfg.gravity,
+            cfg.dt,
+            window=cfg.velocity_window * (self._n_ds + self._n_ss),
+        )
+        weights = QpWeights(
+            cfg.velocity_weight, cfg.zmp_weight, cfg.jerk_weight, cfg.footstep_weight,
+            cfg.terminal_weight,
+        )  # fmt: skip
+        self.qp = WalkingQp(
+            self.prediction, weights, self.sole, self.limits, cfg.zmp_margin, cfg.backend
+        )
+        lo = float(self.qp.min_step_width(np.array([0.0]))[0])
+        if not lo <= cfg.step_width <= self.limits.max_step_width:
+            raise InvalidParameter(
+                "step_width",
+                f"must lie in [{lo:g}, {self.limits.max_step_width:g}] m (step limits, sole), "
+                f"got {cfg.step_width:g}",
+            )
+        dt = cfg.dt
+        self._A = np.array([[1.0, dt, dt * dt / 2.0], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+        self._B = np.array([[dt**3 / 6.0], [dt * dt / 2.0], [dt]])
+        self._eta = cfg.com_height / cfg.gravity
+        x0, y0, yaw0 = (check_finite(n, v) for n, v in zip(("x", "y", "yaw"), start, strict=True))
+        c, s = math.cos(yaw0), math.sin(yaw0)
+        w = 0.5 * cfg.step_width
+        left = Footstep(x0 - s * w, y0 + c * w, yaw0, "left")
+        right = Footstep(x0 + s * w, y0 - c * w, yaw0, "right")
+        self._other, self._stance = left, right
+        self._feet: dict[str, Footstep] = {"left": left, "right": right}
+        self._theta = yaw0
+        self._x = np.zeros((3, 2))
+        self._x[0] = (x0, y0)
+        self._u = np.zeros(2)
+        self._k = 0
+        self._mode = "standing"
+        self._kind = "ds"
+        self._from_mid = True
+        self._pk = 0
+        self._pl: int | None = None
+        self._command = (0.0, 0.0, 0.0)
+        self._target: Footstep | None = None
+        self._swing_coef = np.zeros((6, 3))
+        self._swing_t0 = 0
+        self._swing_vel = np.zeros(4)
+        self._swing_pose = np.zeros(4)
+        self.last_result: QpResult | None = None
+        self._last_x: np.ndarray | None = None
+        self._landed_since = False
+        self.planned_footsteps: tuple[Footstep, ...] = ()
+        """footsteps of the last solve, in landing order (world)"""
+        self.landings: list[Landing] = []
+        """every footstep that landed, in order"""
+        self.solve_times: list[float] = []
+        """build + solve time of every replan [s]"""
+        self.n_replans = 0
+        self.last_zmp_target = 0.5 * (left.position_in_world + right.position_in_world)
+
+    # ---------------------------------------------------------------- command
+    def command_limits(self) -> tuple[float, float, float]:
+        """Largest |vx| [m/s], |vy| [m/s], |wz| [rad/s] the step limits allow."""
+        L, Ts = self.limits, self.step_period
+        lo = float(self.qp.min_step_width(np.array([0.0]))[0])
+        return (
+            L.max_step_length / Ts,
+            (L.max_step_width - lo) / (2.0 * Ts),
+            L.max_yaw_change / Ts,
+        )
+
+    def set_command(self, vx: float, vy: float, wz: float) -> None:
+        """Command the CoM velocity (vx, vy) [m/s] in the heading frame and yaw rate wz [rad/s].
+
+        A command beyond the step limits is refused with :class:`InvalidParameter`.
+        """
+        limits = self.command_limits()
+        why = (
+            "max_step_length / (single_support + double_support)",
+            "(max_step_width - min_step_width) / (2 (single_support + double_support))",
+            "max_yaw_change / (single_support + double_support)",
+        )
+        values = []
+        for name, v, vmax, text, unit in zip(
+            ("vx", "vy", "wz"), (vx, vy, wz), limits, why, ("m/s", "m/s", "rad/s"), strict=True
+        ):
+            v = check_finite(name, v)
+            if abs(v) > vmax * (1.0 + 1e-9):
+                raise InvalidParameter(
+                    name,
+                    f"|{name}| = {abs(v):g} {unit} exceeds {name}_max = {vmax:.4g} {unit} ({text})",
+                )
+            values.append(v)
+        self._command = (values[0], values[1], values[2])
+
+    @property
+    def command(self) -> tuple[float, float, float]:
+        return self._command
+
+    # ------------------------------------------------------------------ state
+    @property
+    def t(self) -> float:
+        """Current time [s]."""
+        return self._k * self.config.dt
+
+    @property
+    def state(self) -> np.ndarray:
+        """CoM state [c, c', c''] per axis (3, 2) in world."""
+        return self._x.copy()
+
+    @property
+    def heading(self) -> float:
+        """Heading of the command frame in world [rad]."""
+        return self._theta
+
+    @property
+    def mode(self) -> str:
+        """'standing', 'walking' or 'stopping' (final transfer)."""
+        return self._mode
+
+    @property
+    def phase(self) -> str:
+        return self._stance.side if self._kind == "ss" else "double"
+
+    def feet(self) -> dict[str, Footstep]:
+        """The footprints on the ground (the swing foot's lift-off print in single support)."""
+        return dict(self._feet)
+
+    def set_state(self, state: CoMState) -> None:
+        """Replace the CoM state (a measurement); the next replan starts from it."""
+        self._x[0] = np.asarray(state.position, dtype=float)[:2]
+        self._x[1] = np.asarray(state.velocity, dtype=float)[:2]
+        if state.acceleration is not None:
+            self._x[2] = np.asarray(state.acceleration, dtype=float)[:2]
+
+    # ------------------------------------------------------------------- tick
+    def update(self, measured: CoMState | None = None) -> WalkerTick:
+        """Advance one control tick dt; replan first when the tick starts an MPC sample."""
+        if measured is not None:
+            self.set_state(measured)
+        replanned = False
+        if self._pk % self._s == 0:
+            self._replan()
+            replanned = True
+        self._x = self._A @ self._x + self._B * self._u
+        self._k += 1
+        self._pk += 1
+        self._theta += self._command[2] * self.config.dt
+        if self._kind == "ss":
+            self._advance_swing()
+        if self._pl is not None and self._pk >= self._pl:
+            self._end_phase()
+        return self._tick(replanned)
+
+    def _tick(self, replanned: bool) -> WalkerTick:
+        x = self._x
+        left, right = self._feet["left"], self._feet["right"]
+        if self._kind == "ss":
+            pose, vel = self._swing_pose, self._swing_vel
+            if self._stance.side == "left":
+                lp, lv = np.array([left.x, left.y, 0.0, left.yaw]), np.zeros(4)
+                rp, rv = pose, vel
+            else:
+                rp, rv = np.array([right.x, right.y, 0.0, right.yaw]), np.zeros(4)
+                lp, lv = pose, vel
+        else:
+            lp, lv = np.array([left.x, left.y, 0.0, left.yaw]), np.zeros(4)
+            rp, rv = np.array([right.x, right.y, 0.0, right.yaw]), np.zeros(4)
+        com = np.empty((3, 3))
+        com[:, :2] = x
+        com[0, 2] = self.config.com_height
+        com[1:, 2] = 0.0
+        return WalkerTick(
+            self._k * self.config.dt,
+            com[0],
+            com[1],
+            com[2],
+            x[0] - self._eta * x[2],
+            lp, rp, lv, rv,
+            self._stance.side if self._kind == "ss" else "double",
+            replanned,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------ phases
+    def _end_phase(self) -> None:
+        s = self._s
+        if self._kind == "ss":
+            assert self._target is not None
+            new = self._target
+            old_stance = self._stance
+            self._other, self._stance = old_stance, new
+            self._feet[new.side] = new
+            self.landings.append(Landing(self.t, new.side, new.x, new.y, new.yaw))
+            self._landed_since = True
+            self._target = None
+            self._kind = "ds"
+            self._from_mid = False
+            self._pk, self._pl = 0, self._n_ds * s
+            if self._command == (0.0, 0.0, 0.0) and self._side_by_side(old_stance, new):
+                self._mode = "stopping"
+        elif self._mode == "walking":
+            self._kind = "ss"
+            self._pk, self._pl = 0, self._n_ss * s
+            lift = self._other
+            self._swing_pose = np.array([lift.x, lift.y, 0.0, lift.yaw])
+            self._swing_vel = np.zeros(4)
+            self._swing_coef = np.zeros((6, 3))
+            self._swing_coef[0] = (lift.x, lift.y, lift.yaw)
+            self._swing_t0 = 0
+        else:  # end of the final transfer
+            self._mode = "standing"
+            self._pk, self._pl = 0, None
+
+    def _side_by_side(self, stance: Footstep, new: Footstep) -> bool:
+        c, s = math.cos(stance.yaw), math.sin(stance.yaw)
+        dx, dy = new.x - stance.x, new.y - stance.y
+        fwd, lat = c * dx + s * dy, -s * dx + c * dy
+        out = lat if new.side == "left" else -lat
+        tol = self.config.stop_tolerance
+        return (
+            abs(fwd) <= tol
+            and abs(out - self.config.step_width) <= tol
+            and abs(wrap_angle(new.yaw - stance.yaw)) <= 0.01
+        )
+
+    def _start_walking(self) -> None:
+        _, vy, wz = self._command
+        lead: Side = "left" if (vy > 0.0 or (vy == 0.0 and wz > 0.0)) else "right"
+        other: Side = "right" if lead == "left" else "left"
+        self._other, self._stance = self._feet[lead], self._feet[other]
+        self._mode = "walking"
+        self._kind = "ds"
+        self._from_mid = True
+        self._pk, self._pl = 0, self._n_first * self._s
+
+    # ------------------------------------------------------------------ replan
+    def _horizon(self) -> tuple[list[tuple[object, ...]], int, list[int]]:
+        """Intervals of the horizon, the number of known prints and each print's landing sample."""
+        N, nd, ns = self.config.horizon, self._n_ds, self._n_ss
+        e = self._pk // self._s
+        out: list[tuple[object, ...]] = []
+        if self._mode == "standing":
+            return [ds(0, 1, MID, MID, 0.0, 0.0)] * N, 2, []
+        if self._mode == "stopping":
+            for i in range(e, nd):
+                out.append(ds(0, 1, E0, MID, i / nd, (i + 1) / nd))
+            out += [ds(0, 1, MID, MID, 0.0, 0.0)] * (N - len(out))
+            return out[:N], 2, []
+        K = 2
+        if self._kind == "ds":
+            start = MID if self._from_mid else E0
+            nt = self._n_first if self._from_mid else nd
+            for i in range(e, nt):
+                if len(out) < N:
+                    out.append(ds(0, 1, start, E1, i / nt, (i + 1) / nt))
+            remaining_ss = ns
+        else:
+            remaining_ss = ns - e
+            if remaining_ss == 1:
+                K = 3  # the landing is one sample away: keep it where it is (if planned)
+        land: list[int] = []
+        m = 1
+        while len(out) < N:
+            out += [ss(m)] * min(remaining_ss, N - len(out))
+            remaining_ss = ns
+            if len(out) >= N:
+                break
+            land.append(len(out))
+            for i in range(nd):
+                if len(out) < N:
+                    out.append(ds(m, m + 1, ((m, 1.0),), ((m + 1, 1.0),), i / nd, (i + 1) / nd))
+            m += 1
+        return out, K, land
+
+    def _replan(self) -> None:
+        cfg = self.config
+        if self._mode == "standing" and self._command != (0.0, 0.0, 0.0):
+            self._start_walking()
+        intervals, K, land = self._horizon()
+        n_prints = 2 + len(land)
+        K = min(K, n_prints)
+        M = n_prints - K
+        st = self.qp.structure(intervals, K, M)
+        T = cfg.sampling_period
+        vx, vy, wz = self._command
+        theta = self._theta
+        walking = self._mode == "walking"
+        yaw = np.empty(n_prints)
+        side = np.empty(n_prints)
+        yaw[0], yaw[1] = self._other.yaw, self._stance.yaw
+        s1 = 1.0 if self._stance.side == "left" else -1.0
+        side[0], side[1] = -s1, s1
+        known = [self._other.position_in_world, self._stance.position_in_world]
+        dmax = self.limits.max_yaw_change
+        for p in range(2, n_prints):
+            side[p] = -side[p - 1]
+            if p < K:
+                assert self._target is not None
+                yaw[p] = self._target.yaw
+                known.append(self._target.position_in_world)
+            else:
+                want = theta + wz * land[p - 2] * T
+                d = wrap_angle(want - yaw[p - 1])
+                yaw[p] = yaw[p - 1] + max(-dmax, min(dmax, d))
+        known_xy = np.array(known)
+        N = cfg.horizon
+        vt = self.prediction.v_times
+        if walking and (vx or vy):
+            th = theta + wz * vt
+            c, s = np.cos(th), np.sin(th)
+            v_ref = np.stack([c * vx - s * vy, s * vx + c * vy], axis=1)
+        else:
+            v_ref = np.zeros((vt.shape[0], 2))
+        Ts = self.step_period
+        nominal = np.empty((M, 2))
+        if M:
+            sp = side[K:]
+            lo = self.qp.min_step_width(yaw[K:] - yaw[K - 1 : n_prints - 1])
+            L = self.limits
+            nominal[:, 0] = np.clip(vx * Ts, -L.max_step_length, L.max_step_length)
+            nominal[:, 1] = sp * np.clip(cfg.step_width + sp * vy * Ts, lo, L.max_step_width)
+        init = None
+        if cfg.warm_start and self._last_x is not None and self._last_x.shape[0] == 2 * st.n:
+            init = self._shifted_guess(st.n, N, M)
+        res = self.qp.solve(
+            st, self._x, known_xy, yaw, side, v_ref, nominal, t=self.t, initvals=init
+        )
+        self._last_x = res.x
+        self._landed_since = False
+        self._u = res.jerk[0].copy()
+        self.n_replans += 1
+        self.solve_times.append(res.build_time + res.solve_time)
+        self.last_result = res
+        planned = []
+        for p in range(2, n_prints):
+            xy = known_xy[p] if p < K else res.footsteps[p - K]
+            planned.append(
+                Footstep(
+                    float(xy[0]), float(xy[1]), float(yaw[p]), "left" if side[p] > 0 else "right"
+                )
+            )
+        self.planned_footsteps = tuple(planned)
+        if self._kind == "ss" and walking and planned:
+            self._target = planned[0]
+            self._replan_swing()
+        elif self._kind == "ds" and walking and planned:
+            self._target = None
+
+    def _shifted_guess(self, n: int, N: int, M: int) -> np.ndarray:
+        assert self._last_x is not None
+        old = self._last_x
+        g = np.empty_like(old)
+        for a in (0, 1):
+            o = old[a * n : (a + 1) * n]
+            u = np.empty(N)
+            u[:-1], u[-1] = o[1:N], o[N - 1]
+            f = o[N:]
+            if self._landed_since and M:
+                f = np.concatenate([f[1:], f[-1:]])
+            g[a * n : a * n + N] = u
+            g[a * n + N : (a + 1) * n] = f
+        return g
+
+    # ------------------------------------------------------------------- swing
+    def _replan_swing(self) -> None:
+        """A quintic from the swing foot's current state to the (moved) landing, per x, y, yaw."""
+        assert self._target is not None
+        tau = (self._pk - self._swing_t0) * self.config.dt
+        p, v, a = self._swing_eval(tau)
+        tgt = self._target
+        yaw_end = p[2] + wrap_angle(tgt.yaw - p[2])
+        D = (self._pl - self._pk) * self.config.dt if self._pl else self.config.dt
+        self._swing_coef = _quintic(p, v, a, np.array([tgt.x, tgt.y, yaw_end]), D)
+        self._swing_t0 = self._pk
+
+    def _swing_eval(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        c = self._swing_coef
+        t2 = tau * tau
+        pw = np.array([1.0, tau, t2, t2 * tau, t2 * t2, t2 * t2 * tau])
+        dw = np.array([0.0, 1.0, 2.0 * tau, 3.0 * t2, 4.0 * t2 * tau, 5.0 * t2 * t2])
+        aw = np.array([0.0, 0.0, 2.0, 6.0 * tau, 12.0 * t2, 20.0 * t2 * tau])
+        return pw @ c, dw @ c, aw @ c
+
+    def _advance_swing(self) -> None:
+        dt = self.config.dt
+        tau = (self._pk - self._swing_t0) * dt
+        c = self._swing_coef
+        t2 = tau * tau
+        pw = np.array([1.0, tau, t2, t2 * tau, t2 * t2, t2 * t2 * tau])
+        dw = np.array([0.0, 1.0, 2.0 * tau, 3.0 * t2, 4.0 * t2 * tau, 5.0 * t2 * t2])
+        p, v = pw @ c, dw @ c
+        # lift profile h(s) = 64 s^3 (1 - s)^3 (swing_foot.lift_profile), s = time / t_ss
+        t_ss = self.timing.single_support
+        sg = min(1.0, self._pk * dt / t_ss)
+        r = 1.0 - sg
+        H = self.config.step_height
+        z = H * 64.0 * sg**3 * r**3
+        vz = H * 192.0 * sg * sg * r * r * (1.0 - 2.0 * sg) / t_ss
+        self._swing_pose = np.array([p[0], p[1], z, p[2]])
+        self._swing_vel = np.array([v[0], v[1], vz, v[2]])
