@@ -32,17 +32,19 @@ class MemoryUse:
     """Estimated peak memory of a run."""
 
     samples: int
+    dt: float
+    """sample period [s]"""
     bytes: int
 
     @classmethod
-    def pattern(cls, samples: int) -> MemoryUse:
-        return cls(samples, samples * PATTERN_BYTES)
+    def pattern(cls, samples: int, dt: float) -> MemoryUse:
+        return cls(samples, dt, samples * PATTERN_BYTES)
 
     @classmethod
-    def run(cls, samples: int, n_dof: int, simulate: bool) -> MemoryUse:
+    def run(cls, samples: int, dt: float, n_dof: int, simulate: bool) -> MemoryUse:
         """A pattern with its joints of ``n_dof`` DoF and, if ``simulate``, its closed loop."""
         per = PATTERN_BYTES + JOINTS_BYTES_PER_DOF * n_dof + (SIMULATION_BYTES if simulate else 0)
-        return cls(samples, samples * per)
+        return cls(samples, dt, samples * per)
 
 
 def memory_limit() -> int:
@@ -67,14 +69,16 @@ def memory_limit() -> int:
     return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
 
 
-def check_memory(use: MemoryUse, field: str = "duration") -> None:
-    """Raise :class:`MemoryLimit` naming ``field`` when ``use`` exceeds :func:`memory_limit`."""
+def check_memory(use: MemoryUse) -> None:
+    """Raise :class:`MemoryLimit` when ``use`` exceeds :func:`memory_limit`."""
     limit = memory_limit()
     if use.bytes > limit:
+        seconds = (use.samples - 1) * use.dt
         raise MemoryLimit(
-            field,
-            f"the run has {use.samples:,} samples and needs about {_size(use.bytes)} of memory, "
-            f"more than the {_size(limit)} available (ZMPWALK_MEMORY_LIMIT sets the limit)",
+            "run",
+            f"a run of {seconds:g} s has {use.samples:,} samples at {use.dt:g} s and needs "
+            f"about {_size(use.bytes)} of memory, more than the {_size(limit)} available "
+            "(ZMPWALK_MEMORY_LIMIT sets the limit)",
         )
 
 

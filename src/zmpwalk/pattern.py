@@ -125,7 +125,7 @@ def generate_pattern(plan: FootstepPlan, config: PatternConfig | None = None) ->
     """Validate ``plan`` and compute the CoM trajectory that tracks its ZMP reference."""
     cfg = config or PatternConfig()
     plan.validate(cfg.limits, cfg.sole)
-    check_memory(MemoryUse.pattern(n_samples(plan, cfg.dt)))
+    check_memory(MemoryUse.pattern(n_samples(plan, cfg.dt), cfg.dt))
     tracker = cfg.make_tracker()
     gait = sample_gait(plan, cfg.dt, cfg.gait)
     return pattern_from_reference(gait, plan, cfg, tracker)

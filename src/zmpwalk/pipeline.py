@@ -84,7 +84,7 @@ def plan_run(
             "multibody_correction", "needs a robot: add --robot bundled (or a description)"
         )
     if robot is not None:
-        check_memory(MemoryUse.run(n_samples(plan, config.dt), robot.model.nv, simulate=False))
+        check_memory(MemoryUse.run(n_samples(plan, config.dt), config.dt, robot.model.nv, False))
     on_stage("pattern")
     pattern = generate_pattern(plan, config)
     if robot is None:
@@ -127,7 +127,8 @@ def simulate_run(
 ) -> SimulatedRun:
     """Plan ``plan`` on ``robot`` and run it in MuJoCo with the balance controller."""
     check_pushes(settings.pushes, plan.duration)
-    check_memory(MemoryUse.run(n_samples(plan, settings.pattern.dt), robot.model.nv, True))
+    dt = settings.pattern.dt
+    check_memory(MemoryUse.run(n_samples(plan, dt), dt, robot.model.nv, True))
     planned = plan_run(plan, settings.pattern, robot, settings.multibody_correction, on_stage)
     from zmpwalk.simulation.closed_loop import simulate
     from zmpwalk.simulation.mujoco_model import build_mujoco

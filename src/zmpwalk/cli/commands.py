@@ -45,12 +45,11 @@ def plan(
         robot_summary,
     )  # fmt: skip
 
-    check_out_dir(out_dir)
     robot = _load_robot(robot_name) if robot_name else None
     desc = robot.description if robot else cli_settings.robot_description(None)
     footstep_plan = cli_settings.footstep_plan(values, footsteps, standing)
     cfg = cli_settings.pattern_config(values, controller, desc)
-    with stage_progress() as progress:
+    with ResultSet(out_dir) as results, stage_progress() as progress:
         planned = plan_run(
             footstep_plan, cfg, robot, values["multibody_correction"], progress.stage
         )
@@ -61,12 +60,11 @@ def plan(
             multibody_zmp=correction_summary(planned.correction) if planned.correction else None,
         ).to_dict()
         progress.stage("writing results")
-        with ResultSet(out_dir) as results:
-            _write_pattern_files(results, planned)
-            write_json(results.path("summary.json"), summary)
-            _draw(results)
-            report_plan(summary)
-            results.publish(progress.wrote)
+        _write_pattern_files(results, planned)
+        write_json(results.path("summary.json"), summary)
+        _draw(results)
+        report_plan(summary)
+        results.publish(progress.wrote)
 
 
 def _load_robot(name: str) -> Any:
@@ -156,20 +154,19 @@ def _simulate(command: str, footstep_plan: Any, settings: Any, robot: Any, out_d
     from zmpwalk.results.sim_files import write_sim_csv
     from zmpwalk.results.summary import run_summary
 
-    with stage_progress() as progress:
+    with ResultSet(out_dir) as results, stage_progress() as progress:
         run = simulate_run(footstep_plan, settings, robot, progress.stage, progress.tick)
         summary = run_summary(run, robot, command)
-        with ResultSet(out_dir) as results:
-            _write_pattern_files(results, run.planned)
-            write_sim_csv(results.path("sim.csv"), run.log)
-            video, note = _video(run, results, progress)
-            data = summary.to_dict()
-            data.update(video=video, video_note=note)
-            write_json(results.path("summary.json"), data)
-            progress.stage("figures")
-            _draw(results)
-            report_simulation(data)
-            results.publish(progress.wrote)
+        _write_pattern_files(results, run.planned)
+        write_sim_csv(results.path("sim.csv"), run.log)
+        video, note = _video(run, results, progress)
+        data = summary.to_dict()
+        data.update(video=video, video_note=note)
+        write_json(results.path("summary.json"), data)
+        progress.stage("figures")
+        _draw(results)
+        report_simulation(data)
+        results.publish(progress.wrote)
 
 
 def _video(run: Any, results: ResultSet, progress: Any) -> tuple[str | None, str | None]:

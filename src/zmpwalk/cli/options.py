@@ -121,7 +121,7 @@ class FieldOption:
 def option(*decls: str, group: str, sets: tuple[str, ...] = (), **kwargs: Any) -> Any:
     """A plain grouped option; ``sets`` names the fields it sets (for error messages)."""
     for name in sets:
-        remember_flag(decls[0].split("/")[0], name)
+        _FLAGS[(None, name)] = decls[0].split("/")[0]
     return click.option(*decls, cls=GroupedOption, group=group, **kwargs)
 
 

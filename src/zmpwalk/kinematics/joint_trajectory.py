@@ -17,21 +17,20 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from zmpwalk.constants import SIDES
 from zmpwalk.exceptions import KinematicsError
 from zmpwalk.kinematics.whole_body import (
-    SIDES,
     KinematicResolver,
     ResolverConfig,
     SoleTarget,
     WholeBodyTargets,
 )
 from zmpwalk.pattern import WalkingPattern
+from zmpwalk.planar import yaw_rotation_3d
 from zmpwalk.robots.model import RobotModel
 
-
-def rot_z(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+rot_z = yaw_rotation_3d
+"""rotation by a yaw [rad] about z, (3, 3)"""
 
 
 def base_limb_sides(phase: np.ndarray) -> np.ndarray:
@@ -192,7 +191,7 @@ def resolve_pattern(
         worst = np.maximum(worst, [e.com, e.sole_position, e.sole_orientation])
         if max(e.com, e.sole_position) > cfg.reach_tolerance:
             raise KinematicsError(
-                f"walk: the legs cannot follow the pattern at t = {pattern.t[k]:.3f} s "
+                f"pattern: the legs cannot follow the pattern at t = {pattern.t[k]:.3f} s "
                 f"(CoM error {e.com * 1e3:.1f} mm, sole error {e.sole_position * 1e3:.1f} mm, "
                 f"smallest singular value {w.resolution.info.sigma_min:.3g}); lower --com-height "
                 "or shorten the steps"

@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from zmpwalk.footsteps.footstep import SoleShape
+from zmpwalk.planar import yaw_rotation
 
 
 def sole_corners_in_world(pose: np.ndarray, sole: SoleShape) -> np.ndarray:
     """Corners of a sole at planar pose ``(x, y, [z,] yaw)`` in world, shape (4, 2) [m]."""
     x, y, yaw = float(pose[0]), float(pose[1]), float(pose[-1])
-    c, s = math.cos(yaw), math.sin(yaw)
-    rot = np.array([[c, -s], [s, c]])
-    return sole.corners_in_sole() @ rot.T + np.array([x, y])
+    return sole.corners_in_sole() @ yaw_rotation(yaw).T + np.array([x, y])
 
 
 def support_polygon(

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from zmpwalk.planar import wrap_angle
 
 
 def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -50,7 +51,7 @@ class SwingSegment:
         h, dh = lift_profile(s)
         x0, y0, yaw0 = self.start
         x1, y1, yaw1 = self.end
-        dyaw = (yaw1 - yaw0 + math.pi) % (2.0 * math.pi) - math.pi
+        dyaw = wrap_angle(yaw1 - yaw0)
         delta = np.array([x1 - x0, y1 - y0, 0.0, dyaw])
         pose = np.array([x0, y0, 0.0, yaw0]) + b[:, None] * delta
         pose[:, 2] = self.height * h

@@ -90,7 +90,10 @@ class RobotDescription:
         for limb in self.limbs:
             if limb.end_frame == frame:
                 return limb
-        raise RobotDescriptionError(f"limbs: no limb ends at the {side} sole frame {frame!r}")
+        ends = [limb.end_frame for limb in self.limbs]
+        raise RobotDescriptionError(
+            f"soles.{side}.frame: no limb ends at {frame!r}; the limbs end at {ends}"
+        )
 
     def __repr__(self) -> str:
         return f"RobotDescription({self.name!r}, urdf={str(self.urdf)!r}, limbs={[x.name for x in self.limbs]})"
@@ -132,6 +135,12 @@ def _require(data: dict[str, Any], key: str, kind: type, where: str) -> Any:
 def load_description(path: str | Path) -> RobotDescription:
     """Load a description file, or a named robot ('bundled', 'talos')."""
     p = NAMED.get(str(path), Path(path))
+    if p.suffix.lower() == ".urdf":
+        raise RobotDescriptionError(
+            f"robot: {p} is a URDF; zmpwalk needs a robot description YAML that names the "
+            "URDF, its soles and its limbs (schema in docs/kinematics.md; start from a copy of "
+            "zmpwalk/robots/bundled/humanoid.yaml)"
+        )
     if not p.is_file():
         raise RobotDescriptionError(
             f"robot: {p} is not a file; give a description YAML or one of {sorted(NAMED)}"
@@ -186,7 +195,4 @@ def load_description(path: str | Path) -> RobotDescription:
         imu_frame=data.get("imu_frame"),
         source=p.resolve(),
     )
-    for side in ("left", "right"):
-        if desc.leg(side).task != "pose":
-            raise RobotDescriptionError(f"{where}: the {side} leg's task must be 'pose'")
     return desc

@@ -35,9 +35,14 @@ def _as_slice(idx: list[int]) -> np.ndarray | slice:
     return np.array(idx)
 
 
-def _names_hint(names: list[str], limit: int = 40) -> str:
+def _names_hint(names: list[str], wanted: str = "", limit: int = 40) -> str:
+    """The names, the nearest first ("did you mean"), cut after ``limit``."""
+    import difflib
+
+    near = difflib.get_close_matches(wanted, names, n=3, cutoff=0.5) if wanted else []
+    hint = f"did you mean {', '.join(repr(n) for n in near)}? " if near else ""
     shown = ", ".join(names[:limit])
-    return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+    return hint + shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
 
 
 class RobotModel:
@@ -53,15 +58,16 @@ class RobotModel:
             ) from err
         self.data = self.model.createData()
         m = self.model
-        frame_names = [f.name for f in m.frames]
+        link_frames = [f.name for f in m.frames if f.type == pin.FrameType.BODY]
+        link_frames += [f.name for f in m.frames if f.type == pin.FrameType.OP_FRAME]
         joint_names = list(m.names)[2:]  # skip 'universe' and the free flyer
         self.joint_names = tuple(joint_names)
 
         def frame_id(name: str, field: str) -> int:
             if not m.existFrame(name):
                 raise RobotDescriptionError(
-                    f"{field}: frame {name!r} is not in {description.urdf.name}; frames: "
-                    f"{_names_hint(frame_names)}"
+                    f"{field}: frame {name!r} is not in {description.urdf.name}; link frames: "
+                    f"{_names_hint(link_frames, name)}"
                 )
             return m.getFrameId(name)
 
@@ -81,6 +87,9 @@ class RobotModel:
         self.imu_frame_id = (
             frame_id(description.imu_frame, "imu_frame") if description.imu_frame else None
         )
+        for side in description.soles:
+            if description.leg(side).task != "pose":
+                raise RobotDescriptionError(f"limbs: the {side} leg's task must be 'pose'")
         self.limbs: dict[str, LimbIndex] = {}
         used: set[str] = set()
         for limb in description.limbs:
@@ -91,7 +100,7 @@ class RobotModel:
                 if not m.existJointName(j):
                     raise RobotDescriptionError(
                         f"limbs.{limb.name}.joints: joint {j!r} is not in {description.urdf.name}; "
-                        f"joints: {_names_hint(joint_names)}"
+                        f"joints: {_names_hint(joint_names, j)}"
                     )
                 if j in used:
                     raise RobotDescriptionError(f"limbs.{limb.name}.joints: {j!r} is in two limbs")
@@ -117,7 +126,7 @@ class RobotModel:
             if not m.existJointName(name):
                 raise RobotDescriptionError(
                     f"nominal_posture: joint {name!r} is not in {description.urdf.name}; joints: "
-                    f"{_names_hint(joint_names)}"
+                    f"{_names_hint(joint_names, name)}"
                 )
             q[m.joints[m.getJointId(name)].idx_q] = value
         self.q_nominal = q

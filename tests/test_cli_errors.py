@@ -1,0 +1,159 @@
+"""Bad input and interrupted runs: one line, exit code 2, no traceback, nothing left behind."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from zmpwalk.cli import app
+from zmpwalk.results.files import read_csv
+
+BUNDLED_URDF = (
+    Path(__file__).parents[1] / "src" / "zmpwalk" / "robots" / "bundled" / "humanoid.urdf"
+)
+
+
+def zmpwalk(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    """Run the real command line in a subprocess."""
+    return subprocess.run(
+        [sys.executable, "-m", "zmpwalk", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        env={**os.environ, **(env or {})},
+    )
+
+
+def assert_refused(proc: subprocess.CompletedProcess[str], *words: str) -> None:
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stdout + proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == errors[0]
+    for word in words:
+        assert word in errors[0], errors[0]
+
+
+def test_out_naming_a_file_is_refused(tmp_path) -> None:
+    target = tmp_path / "a_file"
+    target.write_text("mine")
+    assert_refused(zmpwalk("plan", "--steps", "2", "--out", str(target)), "--out", "not a folder")
+    assert target.read_text() == "mine"
+
+
+def test_out_unwritable_or_empty_is_refused(tmp_path) -> None:
+    assert_refused(zmpwalk("plan", "--steps", "2", "--out", "/proc/x"), "--out", "cannot write")
+    before = set(os.listdir(tmp_path))
+    proc = subprocess.run(
+        [sys.executable, "-m", "zmpwalk", "plan", "--steps", "2", "--out", ""],
+        capture_output=True, text=True, check=False, cwd=tmp_path,
+    )  # fmt: skip
+    assert_refused(proc, "--out", "empty")
+    assert set(os.listdir(tmp_path)) == before
+
+
+def test_binary_footsteps_file_is_refused(tmp_path) -> None:
+    bad = tmp_path / "steps.yaml"
+    bad.write_bytes(bytes(range(256)) * 4)
+    out = tmp_path / "o"
+    assert_refused(zmpwalk("plan", "--footsteps", str(bad), "--out", str(out)), "UTF-8")
+    assert not out.exists()
+
+
+def test_a_urdf_given_as_robot_says_a_description_is_needed(tmp_path) -> None:
+    proc = zmpwalk("plan", "--robot", str(BUNDLED_URDF), "--out", str(tmp_path / "o"))
+    assert_refused(proc, "URDF", "description YAML")
+
+
+def test_a_wrong_sole_frame_names_the_sole_field(tmp_path) -> None:
+    desc = (BUNDLED_URDF.parent / "humanoid.yaml").read_text()
+    bad = tmp_path / "robot.yaml"
+    bad.write_text(
+        desc.replace("urdf: humanoid.urdf", f"urdf: {BUNDLED_URDF}").replace(
+            "{frame: left_sole,", "{frame: left_sol,"
+        )
+    )
+    proc = zmpwalk("plan", "--robot", str(bad), "--steps", "2", "--out", str(tmp_path / "o"))
+    assert_refused(proc, "soles.left.frame", "did you mean 'left_sole'")
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["plan", "--standing", "1e6"], ("memory", "samples")),
+        (["stand", "--duration", "1e9"], ("1e+09 s", "memory")),
+        (["plan", "--steps", "100000"], ("memory",)),
+    ],
+)
+def test_runs_that_would_not_fit_in_memory_are_refused(tmp_path, args, words) -> None:
+    proc = zmpwalk(*args, "--out", str(tmp_path / "o"), env={"ZMPWALK_MEMORY_LIMIT": "1G"})
+    assert_refused(proc, *words)
+    assert not (tmp_path / "o").exists()
+
+
+def test_one_push_is_one_push_not_one_pushes(tmp_path) -> None:
+    result = CliRunner().invoke(
+        app, ["stand", "--push-time", "1", "--push-time", "2", "--push-impulse", "3",
+              "--out", str(tmp_path / "o")],
+    )  # fmt: skip
+    assert result.exit_code == 2
+    assert "2 pushes, 1 given" in result.output
+
+
+def test_a_step_at_the_length_limit_plans(tmp_path) -> None:
+    result = CliRunner().invoke(
+        app, ["plan", "--steps", "2", "--step-length", "0.4", "--out", str(tmp_path)]
+    )
+    assert result.exit_code == 0, result.output
+
+
+def test_plan_without_robot_equals_the_bundled_robots_pattern(tmp_path) -> None:
+    runner = CliRunner()
+    for name, extra in (("bare", []), ("robot", ["--robot", "bundled"])):
+        result = runner.invoke(app, ["plan", "--steps", "2", *extra, "--out", str(tmp_path / name)])
+        assert result.exit_code == 0, result.output
+    bare_names, bare = read_csv(tmp_path / "bare" / "trajectory.csv")
+    robot_names, robot = read_csv(tmp_path / "robot" / "trajectory.csv")
+    assert bare_names == robot_names
+    np.testing.assert_array_equal(bare, robot)
+
+
+def test_reusing_an_output_folder_replaces_the_earlier_run(tmp_path) -> None:
+    out = tmp_path / "run"
+    out.mkdir()
+    for stale in ("sim.csv", "walk.png", "walk.gif"):
+        (out / stale).write_text("an earlier walk")
+    (out / "notes.txt").write_text("the user's own file")
+    result = CliRunner().invoke(app, ["plan", "--steps", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["notes.txt", "plan.png", "summary.json", "trajectory.csv"]
+    assert json.loads((out / "summary.json").read_text())["command"] == "plan"
+
+
+def test_ctrl_c_mid_run_leaves_no_result(tmp_path) -> None:
+    out = tmp_path / "walk"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "zmpwalk", "walk", "--steps", "10", "--no-video", "--out", str(out)],
+        stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    assert proc.stderr is not None
+    deadline = time.monotonic() + 120
+    for line in proc.stderr:
+        if "simulation" in line or time.monotonic() > deadline:
+            break
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    assert "Traceback" not in err
+    assert not out.exists() or not [p for p in out.iterdir()]
