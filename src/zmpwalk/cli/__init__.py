@@ -49,7 +49,9 @@ def app() -> None:
     """zmpwalk: ZMP walking patterns, kinematic resolution and balance for humanoids."""
 
 
-for _command in (commands.plan, commands.walk, commands.stand, commands.plot):
+for _command in (
+    commands.plan, commands.walk, commands.stand, commands.plot, commands.report, commands.view,
+):  # fmt: skip
     assert _command.callback is not None
     _command.callback = user_errors(_command.callback)
     app.add_command(_command)

@@ -95,6 +95,7 @@ def _draw(results: ResultSet) -> None:
     *cli_settings.PATTERN,
     *cli_settings.CONTROLLER,
     *cli_settings.STABILIZER,
+    *cli_settings.PHYSICS,
     *cli_settings.PUSHES,
 )
 @cli_settings.footsteps_option
@@ -102,6 +103,7 @@ def _draw(results: ResultSet) -> None:
 @cli_settings.controller_option
 @cli_settings.dance_option
 @cli_settings.robot_option("bundled")
+@cli_settings.report_option
 @cli_settings.out_option("out/walk")
 def walk(
     values: Values,
@@ -110,6 +112,7 @@ def walk(
     controller: str,
     dance: bool,
     robot_name: str,
+    report: bool,
     out_dir: str,
 ) -> None:
     """Plan, resolve and walk in MuJoCo with the stabilizer (trajectory, joints, sim.csv, summary, walk.png, video)."""
@@ -118,7 +121,7 @@ def walk(
     footstep_plan = cli_settings.footstep_plan(values, footsteps, standing)
     cfg = cli_settings.pattern_config(values, controller, robot.description)
     run_settings = cli_settings.run_settings(values, cfg, dance, values["multibody_correction"])
-    _simulate("walk", footstep_plan, run_settings, robot, out_dir)
+    _simulate("walk", footstep_plan, run_settings, robot, out_dir, report)
 
 
 _STAND_PATTERN = tuple(o for o in cli_settings.PATTERN if o.name != "step_height")
@@ -126,15 +129,21 @@ _STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
 
 
 @click.command(cls=GroupedCommand)
-@with_options(*_STAND_WIDTH, *_STAND_PATTERN, *cli_settings.STABILIZER, *cli_settings.PUSHES)
+@with_options(
+    *_STAND_WIDTH, *_STAND_PATTERN, *cli_settings.STABILIZER, *cli_settings.PHYSICS,
+    *cli_settings.PUSHES,
+)  # fmt: skip
 @option(
     "--duration", group="walk", type=float, default=5.0, show_default=True,
     sets=("duration",), help="standing time [s] (> 0)",
 )  # fmt: skip
 @cli_settings.dance_option
 @cli_settings.robot_option("bundled")
+@cli_settings.report_option
 @cli_settings.out_option("out/stand")
-def stand(values: Values, duration: float, dance: bool, robot_name: str, out_dir: str) -> None:
+def stand(
+    values: Values, duration: float, dance: bool, robot_name: str, report: bool, out_dir: str
+) -> None:
     """Balance in place in MuJoCo; optional pushes (push recovery) and arm rhythm (--dance)."""
     from zmpwalk.exceptions import InvalidParameter
 
@@ -144,10 +153,13 @@ def stand(values: Values, duration: float, dance: bool, robot_name: str, out_dir
     robot = _load_robot(robot_name)
     footstep_plan = standing_plan(values["step_width"], duration)
     cfg = cli_settings.pattern_config(values, "preview", robot.description)
-    _simulate("stand", footstep_plan, cli_settings.run_settings(values, cfg, dance), robot, out_dir)
+    settings = cli_settings.run_settings(values, cfg, dance)
+    _simulate("stand", footstep_plan, settings, robot, out_dir, report)
 
 
-def _simulate(command: str, footstep_plan: Any, settings: Any, robot: Any, out_dir: str) -> None:
+def _simulate(
+    command: str, footstep_plan: Any, settings: Any, robot: Any, out_dir: str, report: bool
+) -> None:
     """Run the closed loop, then write and publish every result file."""
     from zmpwalk.pipeline import simulate_run
     from zmpwalk.results.files import write_json
@@ -165,6 +177,11 @@ def _simulate(command: str, footstep_plan: Any, settings: Any, robot: Any, out_d
         write_json(results.path("summary.json"), data)
         progress.stage("figures")
         _draw(results)
+        if report:
+            from zmpwalk.results.report import write_report
+
+            progress.stage("report")
+            write_report(results.staging)
         report_simulation(data)
         results.publish(progress.wrote)
 
@@ -187,14 +204,55 @@ def _video(run: Any, results: ResultSet, progress: Any) -> tuple[str | None, str
 @click.argument("run_dir", type=click.Path(path_type=Path))
 def plot(run_dir: Path) -> None:
     """Redraw the figures of a run folder from its CSVs and summary.json."""
-    from zmpwalk.exceptions import InvalidParameter
     from zmpwalk.results.plots import plot_run
 
-    if not (run_dir / "summary.json").is_file():
-        raise InvalidParameter("run_dir", f"{run_dir} holds no summary.json of a zmpwalk run")
+    _check_run_dir(run_dir)
     with ResultSet(run_dir) as results:
         plot_run(run_dir, results.staging)
         for p in results.staging.iterdir():
             p.replace(run_dir / p.name)
             click.echo(f"  wrote {run_dir / p.name}")
         results.discard()
+
+
+@click.command()
+@click.argument("run_dir", type=click.Path(path_type=Path))
+def report(run_dir: Path) -> None:
+    """Write RUN_DIR/report.html: one self-contained page (figures, 3D replay, video)."""
+    from zmpwalk.results.report import write_report
+
+    _check_run_dir(run_dir)
+    click.echo(f"  wrote {write_report(run_dir)}")
+
+
+@click.command(cls=GroupedCommand)
+@click.argument("run_dir", type=click.Path(path_type=Path))
+@option(
+    "--port", group="output", type=int, default=0, show_default=True, help="port (0: a free one)"
+)
+@option(
+    "--host", group="output", default="127.0.0.1", show_default=True,
+    help="address to serve on (127.0.0.1: this machine only)",
+)  # fmt: skip
+@option("--no-browser", group="output", is_flag=True, help="do not open a browser (servers)")
+def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
+    """Replay a run in a browser 3D viewer (viser); prints its URL, serves until Ctrl-C."""
+    _check_run_dir(run_dir)
+    try:
+        from zmpwalk.viewer import serve_replay
+    except ImportError as err:
+        from zmpwalk.exceptions import ZmpwalkError
+
+        raise ZmpwalkError(
+            f"view: needs the viewer extra ({err.name} is missing): pip install 'zmpwalk[viewer]'"
+        ) from None
+    viewer = serve_replay(run_dir, port=port, host=host, open_browser=not no_browser)
+    click.echo(f"viewer at {viewer.url} (Ctrl-C to stop)")
+    viewer.wait()
+
+
+def _check_run_dir(run_dir: Path) -> None:
+    from zmpwalk.exceptions import InvalidParameter
+
+    if not (run_dir / "summary.json").is_file():
+        raise InvalidParameter("run_dir", f"{run_dir} holds no summary.json of a zmpwalk run")

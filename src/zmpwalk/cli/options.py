@@ -78,11 +78,13 @@ class FieldOption:
     """overrides the field's default (None: decided later, see ``default_text``)"""
     default_text: str | None = None
     multiple: bool = False
+    prefix: str = ""
+    """put before the flag, e.g. ``servo-`` for ``--servo-kp``"""
 
     @property
     def flag(self) -> str:
         p = field_param(next(f for f in dataclasses.fields(self.cls) if f.name == self.name))
-        return (p.flag if p and p.flag else self.name.replace("_", "-")).lower()
+        return self.prefix + (p.flag if p and p.flag else self.name.replace("_", "-")).lower()
 
     @property
     def dest(self) -> str:
@@ -101,7 +103,8 @@ class FieldOption:
                 default = None
         unit = f" [{p.unit}]" if p.unit else ""
         bounds = f" ({p.bounds_text()})" if p.bounds_text() else ""
-        kwargs: dict[str, Any] = {"group": self.group, "help": f"{p.help}{unit}{bounds}"}
+        repeat = "; repeat for each push" if self.multiple else ""
+        kwargs: dict[str, Any] = {"group": self.group, "help": f"{p.help}{unit}{bounds}{repeat}"}
         decls = [f"--{self.flag}", self.dest]
         if kind is bool and not self.multiple:
             decls = [f"--{self.flag}/--no-{self.flag}", self.dest]

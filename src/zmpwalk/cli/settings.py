@@ -16,6 +16,7 @@ from zmpwalk.balance.controller import ArmMotion, ControllerConfig
 from zmpwalk.balance.foot_damping import FootDampingGains
 from zmpwalk.balance.stabilizer import StabilizerGains
 from zmpwalk.cli.options import FieldOption, Values, option
+from zmpwalk.config import params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
 from zmpwalk.pattern import CONTROLLERS, TRACKERS, PatternConfig
@@ -23,6 +24,7 @@ from zmpwalk.pipeline import RunSettings
 from zmpwalk.reference.gait import GaitConfig
 from zmpwalk.robots.description import RobotDescription, load_description
 from zmpwalk.simulation.log import Push
+from zmpwalk.simulation.mujoco_model import SimulationConfig
 from zmpwalk.tracking.mpc import MpcConfig
 from zmpwalk.tracking.preview import PreviewConfig
 
@@ -60,6 +62,13 @@ STABILIZER = (
     FieldOption(ArmMotion, "frequency", "simulation"),
     FieldOption(RunSettings, "video", "output"),
 )
+PHYSICS = tuple(
+    FieldOption(
+        SimulationConfig, f.name, "simulation", prefix="servo-" if f.name in ("kp", "kd") else ""
+    )
+    for f, p in params(SimulationConfig)
+    if p.cli
+)
 PUSHES = (
     FieldOption(Push, "time", "pushes", multiple=True),
     FieldOption(Push, "impulse", "pushes", multiple=True),
@@ -83,6 +92,12 @@ controller_option = option(
 dance_option = option(
     "--dance", "dance", group="simulation", is_flag=True, sets=("arm_motion",),
     help="move the arms to a rhythm while balancing (hand tasks embedded in the CoM Jacobian)",
+)  # fmt: skip
+
+
+report_option = option(
+    "--report/--no-report", "report", group="output", default=True, show_default=True,
+    help="write report.html (one self-contained page: figures, 3D replay, video)",
 )  # fmt: skip
 
 
@@ -160,6 +175,7 @@ def run_settings(
     return RunSettings(
         pattern=pattern,
         controller=controller,
+        simulation=SimulationConfig(**values.of(SimulationConfig, PHYSICS)),
         pushes=pushes(values),
         multibody_correction=multibody,
         video=values["video"],
