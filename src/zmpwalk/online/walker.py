@@ -250,6 +250,25 @@ class OnlineWalker:
     def phase(self) -> str:
         return self._stance.side if self._kind == "ss" else "double"
 
+    def zmp_target(self) -> np.ndarray:
+        """The ZMP-centring target of the current tick in world [m], (2,).
+
+        The gait's ZMP reference convention: the support sole's centre in single
+        support, a linear transfer in double support, the feet midpoint standing.
+        """
+        mid = 0.5 * (self._other.position_in_world + self._stance.position_in_world)
+        if self._mode == "standing":
+            return mid
+        if self._kind == "ss":
+            return self._stance.position_in_world
+        a = self._pk / self._pl if self._pl else 1.0
+        if self._mode == "stopping":
+            start, end = self._other.position_in_world, mid
+        else:
+            start = mid if self._from_mid else self._other.position_in_world
+            end = self._stance.position_in_world
+        return (1.0 - a) * start + a * end
+
     def feet(self) -> dict[str, Footstep]:
         """The footprints on the ground (the swing foot's lift-off print in single support)."""
         return dict(self._feet)
