@@ -9,7 +9,7 @@ import qpsolvers
 from scipy.spatial import ConvexHull
 
 from zmpwalk.footsteps import SoleShape, StepLimits, straight
-from zmpwalk.online import CoMState, OnlineWalker, QpInfeasible
+from zmpwalk.online import CoMState, OnlineWalker, QpInfeasible, QpMpcConfig
 from zmpwalk.online.fixed_plan import fixed_plan_trajectory
 from zmpwalk.online.qp import Prediction, QpWeights, WalkingQp, ds, ss
 from zmpwalk.pattern import generate_pattern
@@ -62,44 +62,52 @@ def test_intra_period_zmp_terms_match_fine_rollout() -> None:
 
 @pytest.fixture(scope="module")
 def walking_problem() -> tuple[OnlineWalker, object, np.ndarray]:
-    """A QP from the middle of a single support at 0.3 m/s (constraints active)."""
-    w = OnlineWalker()
+    """A QP from a single support at 0.3 m/s with a weak ZMP-centring term, so that the
+    ZMP rests on sole edges (active constraints)."""
+    w = OnlineWalker(QpMpcConfig(zmp_weight=1e-2))
     w.set_command(0.3, 0.0, 0.0)
     for _ in range(int(3.5 / 0.005)):
         w.update()
     while not w.update().replanned:
         pass
     assert w.last_result is not None
-    return w, w.last_result.problem, w.last_result.x
+    p, x = w.last_result.problem, w.last_result.x
+    assert np.sum(p.G @ x - p.h >= -1e-7) >= 1
+    return w, p, x
 
 
-@pytest.mark.parametrize("backend", ["quadprog", "proxqp"])
-def test_solution_equals_other_backend(walking_problem, backend) -> None:
+def test_solution_equals_other_backend(walking_problem) -> None:
+    """daqp (the walker's) against quadprog (Goldfarb-Idnani) on the same problem.
+
+    proxqp is left out here: proxsuite and pinocchio in one process can abort (the
+    test session loads pinocchio); bench/bench_online.py runs it.
+    """
     _, problem, x = walking_problem
-    other = (
-        qpsolvers.solve_problem(problem, solver=backend, eps_abs=1e-10)
-        if backend == "proxqp"
-        else qpsolvers.solve_problem(problem, solver=backend)
-    )
+    other = qpsolvers.solve_problem(problem, solver="quadprog")
     assert other.found
     P, q = problem.P, problem.q
-    f = lambda z: 0.5 * z @ P @ z + q @ z  # noqa: E731
+
+    def f(z: np.ndarray) -> float:
+        return float(0.5 * z @ P @ z + q @ z)
+
     assert abs(f(x) - f(other.x)) <= 1e-7 * max(1.0, abs(f(x)))
-    np.testing.assert_allclose(x, other.x, atol=1e-4)
+    np.testing.assert_allclose(x, other.x, atol=1e-5)
     assert np.max(problem.G @ x - problem.h) <= 1e-6
 
 
 def test_solution_satisfies_kkt(walking_problem) -> None:
-    """Stationarity with nonnegative multipliers on the active rows (scipy NNLS)."""
-    from scipy.optimize import nnls
+    """Stationarity with nonnegative multipliers on the active rows (scipy lsq_linear)."""
+    from scipy.optimize import lsq_linear
 
     _, problem, x = walking_problem
     G, h = problem.G, problem.h
     grad = problem.P @ x + problem.q
     active = np.flatnonzero(G @ x - h >= -1e-7)
-    lam, res = nnls(G[active].T, -grad)
-    assert res <= 1e-5 * max(1.0, np.linalg.norm(grad))
-    assert np.all(lam >= 0.0)
+    fit = lsq_linear(G[active].T, -grad, bounds=(0.0, np.inf), tol=1e-12)
+    lam = fit.x
+    residual = np.linalg.norm(G[active].T @ lam + grad)
+    assert residual <= 1e-5 * max(1.0, np.linalg.norm(grad))
+    assert np.all(lam >= 0.0) and len(active) > 0
 
 
 def test_cost_equals_cost_from_rollout() -> None:

@@ -43,7 +43,7 @@ class QpMpcConfig(Config):
         integer=True,
     )
     zmp_weight: float = param(
-        1e-2, "weight on the ZMP distance to the support-foot centre", "1/m^2", ge=0.0
+        1.0, "weight on the ZMP distance to the support-foot centre", "1/m^2", ge=0.0
     )
     jerk_weight: float = param(1e-6, "weight on the CoM jerk", "s^6/m^2", gt=0.0)
     footstep_weight: float = param(

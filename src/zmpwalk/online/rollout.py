@@ -182,14 +182,14 @@ def velocity_segments(
     groups: list[tuple[tuple[float, float, float], list[int]]] = []
     for i in range(len(idx) - 1):
         a, b = idx[i], idx[i + 1]
-        c0 = tuple(cmd[a])
+        c0 = (float(cmd[a, 0]), float(cmd[a, 1]), float(cmd[a, 2]))
         if not np.all(cmd[a : b + 1] == cmd[a]):
             groups.append(((np.nan, np.nan, np.nan), []))
             continue
         if groups and groups[-1][0] == c0:
             groups[-1][1].append(i)
         else:
-            groups.append((c0, [i]))  # type: ignore[arg-type]
+            groups.append((c0, [i]))
     for c, steps in groups:
         steps = steps[settle_steps:]
         if len(steps) % 2:
@@ -206,7 +206,13 @@ def velocity_segments(
         y1 = 0.5 * (left_foot[b, 3] + right_foot[b, 3])
         wz = float((y1 - y0) / (t[b] - t[a]))
         out.append(
-            VelocitySegment(float(t[a]), float(t[b]), (c[0], c[1], c[2]), (vx, vy, wz), len(steps))
+            VelocitySegment(
+                float(t[a]),
+                float(t[b]),
+                (float(c[0]), float(c[1]), float(c[2])),
+                (vx, vy, wz),
+                len(steps),
+            )
         )
     return tuple(out)
 

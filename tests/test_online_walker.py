@@ -1,0 +1,249 @@
+"""The online walker: velocity tracking, the ZMP in the support polygon at every tick,
+steps inside their kinematic polygon, replanning from a measured state, stopping,
+command limits and command files; every check computed here from the walker's output."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from zmpwalk.exceptions import InvalidParameter, PlanFileError
+from zmpwalk.footsteps import StepLimits
+from zmpwalk.online import CoMState, OnlineWalker
+from zmpwalk.online.commands import Command, CommandSchedule, load_commands
+from zmpwalk.online.rollout import OnlineRollout, roll_out, write_landings_csv
+
+LIMITS = StepLimits()
+SOLE_L, SOLE_W = 0.22, 0.12
+
+
+def corners(pose: np.ndarray) -> np.ndarray:
+    c, s = math.cos(pose[-1]), math.sin(pose[-1])
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [SOLE_L / 2, SOLE_W / 2]
+    return local @ np.array([[c, s], [-s, c]]) + pose[:2]
+
+
+def zmp_margins(r: OnlineRollout) -> np.ndarray:
+    """Distance of the model ZMP c - (z_c/g) c'' inside scipy's hull of the soles in contact."""
+    zmp = r.com[:, :2] - 0.8 / 9.81 * r.com_acc[:, :2]
+    out = np.empty(r.t.shape[0])
+    for k in range(r.t.shape[0]):
+        ph = r.gait.phase[k]
+        lf, rf = r.gait.left_foot[k], r.gait.right_foot[k]
+        if ph == "left":
+            pts = corners(lf)
+        elif ph == "right":
+            pts = corners(rf)
+        else:
+            assert abs(lf[2]) < 1e-12 and abs(rf[2]) < 1e-12  # both soles on the ground
+            pts = np.vstack([corners(lf), corners(rf)])
+        eq = ConvexHull(pts).equations
+        out[k] = np.min(-(eq[:, :2] @ zmp[k] + eq[:, 2]))
+    return out
+
+
+def steady(r: OnlineRollout, skip: int = 3) -> tuple[int, int]:
+    """Sample indices of the landings bounding whole strides after `skip` steps."""
+    idx = [round(ln.t_land / 0.005) for ln in r.landings]
+    a = skip
+    b = len(idx) - 1
+    if (b - a) % 2:
+        b -= 1
+    return idx[a], idx[b]
+
+
+@pytest.fixture(scope="module")
+def walks() -> dict[str, OnlineRollout]:
+    return {
+        "vx": roll_out(CommandSchedule.constant(0.3, 0.0, 0.0), 11.0),
+        "vy": roll_out(CommandSchedule.constant(0.0, 0.1, 0.0), 11.0),
+        "wz": roll_out(CommandSchedule.constant(0.0, 0.0, 0.3), 11.0),
+        "schedule": roll_out(
+            CommandSchedule(
+                [
+                    Command(0.0, 0.3, 0.0, 0.0),
+                    Command(4.0, 0.0, 0.0, 0.0),
+                    Command(8.0, -0.2, 0.0, 0.0),
+                    Command(13.0, 0.0, 0.0, 0.3),
+                    Command(17.0, 0.0, 0.1, 0.0),
+                ]
+            ),
+            22.0,
+        ),
+    }
+
+
+@pytest.mark.parametrize(("name", "axis", "command"), [("vx", 0, 0.3), ("vy", 1, 0.1)])
+def test_mean_velocity_tracks_the_command(walks, name, axis, command) -> None:
+    r = walks[name]
+    a, b = steady(r)
+    mean = (r.com[b, :2] - r.com[a, :2]) / (r.t[b] - r.t[a])  # heading stays world x here
+    assert mean[axis] == pytest.approx(command, rel=0.10)
+    assert abs(mean[1 - axis]) < 0.1 * command
+    seg = r.stats.segments[0]
+    assert seg.achieved[axis] == pytest.approx(command, rel=0.10)
+
+
+def test_heading_rate_tracks_the_command(walks) -> None:
+    r = walks["wz"]
+    a, b = steady(r)
+    yaw = np.unwrap(0.5 * (r.gait.left_foot[:, 3] + r.gait.right_foot[:, 3]))
+    rate = (yaw[b] - yaw[a]) / (r.t[b] - r.t[a])
+    assert rate == pytest.approx(0.3, rel=0.10)
+    # the CoM stays about the turning spot: no net drift
+    assert np.linalg.norm(r.com[b, :2] - r.com[a, :2]) < 0.05
+
+
+@pytest.mark.parametrize("name", ["vx", "vy", "wz", "schedule"])
+def test_zmp_inside_support_polygon_every_tick(walks, name) -> None:
+    m = zmp_margins(walks[name])
+    print(f"{name}: least ZMP margin {m.min() * 1e3:.2f} mm")
+    assert m.min() >= -1e-6
+
+
+@pytest.mark.parametrize("name", ["vx", "vy", "wz", "schedule"])
+def test_steps_inside_kinematic_polygon(walks, name) -> None:
+    r = walks[name]
+    steps = r.plan.footsteps
+    assert len(r.landings) >= 8
+    feet = {steps[0].side: steps[0], steps[1].side: steps[1]}
+    for ln in r.landings:
+        stance = feet["left" if ln.side == "right" else "right"]
+        c, s = math.cos(stance.yaw), math.sin(stance.yaw)
+        dx, dy = ln.x - stance.x, ln.y - stance.y
+        fwd, lat = c * dx + s * dy, -s * dx + c * dy
+        outward = lat if ln.side == "left" else -lat
+        assert abs(fwd) <= LIMITS.max_step_length + 1e-6
+        assert LIMITS.min_step_width - 1e-6 <= outward <= LIMITS.max_step_width + 1e-6
+        assert outward > 0.0  # legs never cross
+        dyaw = (ln.yaw - stance.yaw + math.pi) % (2 * math.pi) - math.pi
+        assert abs(dyaw) <= LIMITS.max_yaw_change + 1e-9
+        feet[ln.side] = stance.__class__(ln.x, ln.y, ln.yaw, ln.side)  # type: ignore[arg-type]
+
+
+def test_schedule_stops_and_restarts(walks) -> None:
+    r = walks["schedule"]
+    t_land = np.array([ln.t_land for ln in r.landings])
+    # standing still between the stop (t = 4 s) and the backward command (t = 8 s)
+    still = (r.t > 5.5) & (r.t < 8.0)
+    assert np.all(r.gait.phase[still] == "double")
+    assert not np.any((t_land > 5.5) & (t_land < 8.0))
+    rest = (r.t > 7.5) & (r.t < 8.0)
+    assert np.max(np.abs(r.com_vel[rest, :2])) < 0.005
+    lf, rf = r.gait.left_foot[rest][-1], r.gait.right_foot[rest][-1]
+    c, s = math.cos(rf[3]), math.sin(rf[3])
+    d = lf[:2] - rf[:2]
+    assert abs(c * d[0] + s * d[1]) < 0.03  # side by side
+    assert (-s * d[0] + c * d[1]) == pytest.approx(0.2, abs=0.03)
+    # backward, then
+    (back,) = [seg for seg in r.stats.segments if seg.commanded == (-0.2, 0.0, 0.0)]
+    assert back.achieved[0] == pytest.approx(-0.2, rel=0.1)
+
+
+def test_zero_command_rests_in_double_support() -> None:
+    w = OnlineWalker()
+    w.set_command(0.3, 0.0, 0.0)
+    for _ in range(int(3.0 / 0.005)):
+        w.update()
+    w.set_command(0.0, 0.0, 0.0)
+    for _ in range(int(4.0 / 0.005)):
+        tick = w.update()
+    assert w.mode == "standing" and tick.phase == "double"
+    assert np.linalg.norm(tick.com_vel) < 1e-3
+    mid = 0.5 * (tick.left_foot[:2] + tick.right_foot[:2])
+    assert np.linalg.norm(tick.com[:2] - mid) < 5e-3
+    assert abs(tick.left_foot[0] - tick.right_foot[0]) < 0.03
+
+
+def test_measured_velocity_lengthens_the_next_step() -> None:
+    import copy
+
+    w = OnlineWalker()
+    w.set_command(0.3, 0.0, 0.0)
+    for _ in range(int(3.0 / 0.005)):
+        w.update()
+    while w.phase == "double" or w._pk != 2 * w._s:  # early in a single support
+        w.update()
+    pushed = copy.deepcopy(w)
+    w.update()
+    st = pushed.state
+    pushed.update(measured=CoMState(st[0], st[1] + np.array([0.2, 0.0])))
+    stance = w.feet()[w.phase]
+    plain = w.planned_footsteps[0].x - stance.x
+    longer = pushed.planned_footsteps[0].x - stance.x
+    print(f"next step {plain:.3f} m planned, {longer:.3f} m after +0.2 m/s")
+    assert longer > plain + 0.02
+
+
+def test_swing_replanned_smoothly_when_the_landing_moves() -> None:
+    w = OnlineWalker()
+    w.set_command(0.3, 0.0, 0.0)
+    for _ in range(int(3.0 / 0.005)):
+        w.update()
+    while w.phase == "double" or w._pk != 2 * w._s:
+        w.update()
+    swing = "left" if w.phase == "right" else "right"
+    ticks = []
+    st = w.state
+    ticks.append(w.update(measured=CoMState(st[0], st[1] + np.array([0.15, 0.05]))))
+    while ticks[-1].phase != "double":
+        ticks.append(w.update())
+    pose = np.array([getattr(t, f"{swing}_foot") for t in ticks])
+    vel = np.array([getattr(t, f"{swing}_foot_vel") for t in ticks])
+    # velocity continuous (no jump at the replans) and consistent with the positions
+    assert np.max(np.abs(np.diff(vel[:, :2], axis=0))) < 0.05
+    mid = 0.5 * (vel[1:, :2] + vel[:-1, :2]) * 0.005
+    np.testing.assert_allclose(np.diff(pose[:, :2], axis=0), mid, atol=2e-4)
+    assert np.allclose(vel[-1], 0.0, atol=1e-9) and abs(pose[-1, 2]) < 1e-12
+
+
+def test_commands_beyond_the_limits_are_refused() -> None:
+    w = OnlineWalker()
+    vx_max, _, wz_max = w.command_limits()
+    assert vx_max == pytest.approx(LIMITS.max_step_length / 0.8)
+    assert wz_max == pytest.approx(LIMITS.max_yaw_change / 0.8)
+    for kw, name in (((0.6, 0, 0), "vx"), ((0, 0.5, 0), "vy"), ((0, 0, 1.0), "wz")):
+        with pytest.raises(InvalidParameter) as info:
+            w.set_command(*kw)
+        assert info.value.field == name and f"{name}_max" in str(info.value)
+    w.set_command(vx_max, 0.0, 0.0)
+
+
+def test_command_file(tmp_path) -> None:
+    good = tmp_path / "cmd.csv"
+    good.write_text("t,vx,vy,wz\n0,0.2,0,0\n2.5,0,0.1,0\n")
+    sched = load_commands(good)
+    assert sched.at(0.0) == (0.2, 0.0, 0.0) and sched.at(3.0) == (0.0, 0.1, 0.0)
+    assert sched.at(2.4999) == (0.2, 0.0, 0.0)
+    for text, row, col in (
+        ("t,vx,vy,wz\n0,0.2,0,0\n1,abc,0,0\n", 3, "vx"),
+        ("t,vx,vy,wz\n0,0.2,0,0\n0,0,0,0\n", 3, "t"),
+        ("t,vx,vy,wz\n0,0.2,0,nan\n", 2, "wz"),
+        ("t,vx,vy,wz\n0,0.2,0\n", 2, "wz"),
+        ("time,vx,vy,wz\n0,0,0,0\n", 1, None),
+        ("t,vx,vy,wz\n0,__import__('os'),0,0\n", 2, "vx"),
+    ):
+        bad = tmp_path / "bad.csv"
+        bad.write_text(text)
+        with pytest.raises(PlanFileError) as info:
+            load_commands(bad)
+        msg = str(info.value)
+        assert "\n" not in msg and f"row {row}" in msg
+        if col:
+            assert f"column '{col}'" in msg
+
+
+def test_landings_table(walks, tmp_path) -> None:
+    r = walks["vx"]
+    out = tmp_path / "landings.csv"
+    write_landings_csv(out, r.landings)
+    lines = out.read_text().splitlines()
+    assert lines[0] == "t_land,side,x,y,yaw" and len(lines) == len(r.landings) + 1
+    t_land = np.array([ln.t_land for ln in r.landings])
+    np.testing.assert_allclose(np.diff(t_land), 0.8, atol=1e-9)  # one step period apart
+    sides = [ln.side for ln in r.landings]
+    assert all(a != b for a, b in itertools.pairwise(sides))
