@@ -76,14 +76,12 @@ def walking_problem() -> tuple[OnlineWalker, object, np.ndarray]:
     return w, p, x
 
 
-def test_solution_equals_other_backend(walking_problem) -> None:
-    """daqp (the walker's) against quadprog (Goldfarb-Idnani) on the same problem.
-
-    proxqp is left out here: proxsuite and pinocchio in one process can abort (the
-    test session loads pinocchio); bench/bench_online.py runs it.
-    """
+@pytest.mark.parametrize("backend", ["quadprog", "proxqp"])
+def test_solution_equals_other_backend(walking_problem, backend) -> None:
+    """daqp (the walker's) against quadprog (Goldfarb-Idnani) and proxqp (proximal ALM)."""
     _, problem, x = walking_problem
-    other = qpsolvers.solve_problem(problem, solver="quadprog")
+    tol = {"eps_abs": 1e-10, "eps_rel": 0.0} if backend == "proxqp" else {}
+    other = qpsolvers.solve_problem(problem, solver=backend, **tol)
     assert other.found
     P, q = problem.P, problem.q
 
@@ -91,7 +89,8 @@ def test_solution_equals_other_backend(walking_problem) -> None:
         return float(0.5 * z @ P @ z + q @ z)
 
     assert abs(f(x) - f(other.x)) <= 1e-7 * max(1.0, abs(f(x)))
-    np.testing.assert_allclose(x, other.x, atol=1e-5)
+    # jerks [m/s^3]: 1e-4 moves the ZMP by ~2e-8 m over a period
+    np.testing.assert_allclose(x, other.x, atol=1e-6 if backend == "quadprog" else 1e-4)
     assert np.max(problem.G @ x - problem.h) <= 1e-6
 
 
