@@ -12,9 +12,8 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
+from zmpwalk.constants import GRAVITY, SIDES
 from zmpwalk.robots.model import RobotModel
-
-SIDES = ("left", "right")
 
 
 @dataclass(frozen=True)
@@ -127,7 +126,7 @@ class ZmpEstimator:
     def __init__(
         self,
         sensors: dict[str, FootSensor],
-        gravity: float = 9.81,
+        gravity: float = GRAVITY,
         min_normal_force: float = 10.0,
     ) -> None:
         self.gravity = gravity

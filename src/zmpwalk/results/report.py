@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from zmpwalk.constants import GRAVITY, SIDES
 from zmpwalk.reference.support_polygon import signed_distance_inside
 
 ASSETS = Path(__file__).parent / "assets"
-SIDES = ("left", "right")
 
 
 def _b64(values: Any) -> str:
@@ -269,7 +269,7 @@ def _scene(run: Any, fps: float) -> dict[str, Any]:
             {"t0": p.time, "t1": p.time + p.duration, "dir": p.unit.tolist(), "impulse": p.impulse}
             for p in run.pushes
         ],
-        "weight": 9.81 * float(run.robot.mass) if run.robot is not None else 450.0,
+        "weight": GRAVITY * float(run.robot.mass) if run.robot is not None else 450.0,
         "shapes": [],
     }
     if run.robot is not None and run.q is not None:

@@ -23,13 +23,13 @@ from typing import Any
 
 import numpy as np
 
+from zmpwalk.constants import SIDES
 from zmpwalk.footsteps.footstep import SoleShape
 from zmpwalk.reference.support_polygon import sole_corners_in_world, support_polygon
 from zmpwalk.results.files import read_csv
 
 CONTACT_FORCE = 10.0
 """a foot carrying more than this normal force [N] is in contact (as in the simulation)"""
-SIDES = ("left", "right")
 PUSH_DIRECTIONS = {"x": (1.0, 0.0), "-x": (-1.0, 0.0), "y": (0.0, 1.0), "-y": (0.0, -1.0)}
 
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from zmpwalk.constants import GRAVITY
 from zmpwalk.footsteps.footstep import SoleShape
 from zmpwalk.reference.support_polygon import sole_corners_in_world
 from zmpwalk.viewer.geometry import ShapePoser, matrix_to_wxyz, robot_shapes
@@ -59,7 +60,7 @@ class Scene:
         self.server = server
         self.robot = robot
         self.sole = sole or SoleShape(length=0.22, width=0.12)
-        self.weight = 9.81 * float(robot.mass) if robot is not None else 450.0
+        self.weight = GRAVITY * float(robot.mass) if robot is not None else 450.0
         self.last_frame: SceneFrame | None = None
         self.follow = True
         self.show_robot = True
