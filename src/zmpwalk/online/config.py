@@ -30,9 +30,11 @@ class QpMpcConfig(Config):
         0.1, "MPC sampling period T: the jerk is held over it", "s", gt=0.0, le=0.5
     )
     horizon: int = param(16, "MPC horizon N (samples of T)", "", ge=2, le=100, integer=True)
-    dt: float = param(0.005, "control tick: output sample period", "s", gt=0.0)
-    com_height: float = param(0.8, "constant CoM height z_c", "m", gt=0.0)
-    gravity: float = param(GRAVITY, "gravity g", "m/s^2", gt=0.0)
+    # dt, com_height, gravity and step_height are the pattern's settings: the command
+    # line passes them from there (cli=False: no second flag of the same name)
+    dt: float = param(0.005, "control tick: output sample period", "s", gt=0.0, cli=False)
+    com_height: float = param(0.8, "constant CoM height z_c", "m", gt=0.0, cli=False)
+    gravity: float = param(GRAVITY, "gravity g", "m/s^2", gt=0.0, cli=False)
     backend: str = param("daqp", "qpsolvers backend of the walking QP", choices=BACKENDS)
     velocity_weight: float = param(1.0, "weight on the CoM velocity error", "s^2/m^2", ge=0.0)
     velocity_window: int = param(
@@ -54,7 +56,7 @@ class QpMpcConfig(Config):
     )
     zmp_margin: float = param(1e-3, "ZMP safety margin inside the sole edges", "m", ge=0.0)
     step_width: float = param(0.2, "nominal lateral distance between the soles", "m", gt=0.0)
-    step_height: float = param(0.05, "swing-foot apex height", "m", ge=0.0)
+    step_height: float = param(0.05, "swing-foot apex height", "m", ge=0.0, cli=False)
     first_transfer: float = param(
         0.6, "double support before the first step from standing (the CoM shifts)", "s", gt=0.0
     )
