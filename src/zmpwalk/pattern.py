@@ -14,6 +14,7 @@ from zmpwalk.config import Config, param
 from zmpwalk.constants import GRAVITY
 from zmpwalk.footsteps.footstep import FootstepPlan, SoleShape, StepLimits
 from zmpwalk.memory import MemoryUse, check_memory
+from zmpwalk.online.config import FixedPlanConfig
 from zmpwalk.reference.gait import GaitConfig, GaitSamples, sample_gait
 from zmpwalk.reference.support_polygon import support_polygon
 from zmpwalk.tracking.cart_table import CartTable
@@ -21,10 +22,10 @@ from zmpwalk.tracking.mpc import MpcConfig
 from zmpwalk.tracking.preview import PreviewConfig
 from zmpwalk.tracking.tracker import LinearZmpTracker
 
-TrackerConfig = PreviewConfig | MpcConfig
+TrackerConfig = PreviewConfig | MpcConfig | FixedPlanConfig
 """the settings of a ZMP tracker; their ``name`` is the controller's"""
-TRACKERS: dict[str, type[PreviewConfig] | type[MpcConfig]] = {
-    c.name: c for c in (PreviewConfig, MpcConfig)
+TRACKERS: dict[str, type[PreviewConfig] | type[MpcConfig] | type[FixedPlanConfig]] = {
+    c.name: c for c in (PreviewConfig, MpcConfig, FixedPlanConfig)
 }
 CONTROLLERS: tuple[str, ...] = tuple(TRACKERS)
 
@@ -48,7 +49,7 @@ class PatternConfig(Config):
 
     @property
     def controller(self) -> str:
-        """The tracker's name: 'preview' or 'mpc'."""
+        """The tracker's name: 'preview', 'mpc' or 'qp'."""
         return self.tracker.name
 
     @property
@@ -57,7 +58,9 @@ class PatternConfig(Config):
         return CartTable(self.com_height, self.gravity)
 
     def make_tracker(self) -> LinearZmpTracker:
-        """Build the configured ZMP tracker (may raise :class:`UnstableDesign`)."""
+        """Build the configured linear ZMP tracker (may raise :class:`UnstableDesign`)."""
+        if isinstance(self.tracker, FixedPlanConfig):
+            raise TypeError("the walking QP is not a linear tracker: use generate_pattern")
         return self.tracker.build(self.cart, self.dt)
 
 
@@ -126,9 +129,20 @@ def generate_pattern(plan: FootstepPlan, config: PatternConfig | None = None) ->
     cfg = config or PatternConfig()
     plan.validate(cfg.limits, cfg.sole)
     check_memory(MemoryUse.pattern(n_samples(plan, cfg.dt), cfg.dt))
-    tracker = cfg.make_tracker()
     gait = sample_gait(plan, cfg.dt, cfg.gait)
-    return pattern_from_reference(gait, plan, cfg, tracker)
+    if isinstance(cfg.tracker, FixedPlanConfig):
+        return _walking_qp_pattern(gait, plan, cfg, cfg.tracker)
+    return pattern_from_reference(gait, plan, cfg, cfg.make_tracker())
+
+
+def _walking_qp_pattern(
+    gait: GaitSamples, plan: FootstepPlan, cfg: PatternConfig, qp: FixedPlanConfig
+) -> WalkingPattern:
+    """The pattern of the ZMP-constrained walking QP on the fixed plan (Wieber 2006)."""
+    from zmpwalk.online.fixed_plan import fixed_plan_trajectory
+
+    tr = fixed_plan_trajectory(plan, cfg.dt, cfg.com_height, cfg.gravity, cfg.sole, cfg.limits, qp)
+    return assemble_pattern(gait, plan, cfg, tr.state, tr.zmp, float("nan"))
 
 
 def n_samples(plan: FootstepPlan, dt: float) -> int:
@@ -141,23 +155,36 @@ def pattern_from_reference(
 ) -> WalkingPattern:
     """Track ``gait.zmp_ref`` with ``tracker`` and assemble the pattern."""
     tr = tracker.track(gait.zmp_ref)
+    return assemble_pattern(gait, plan, cfg, tr.state, tr.zmp, tracker.gains.spectral_radius)
+
+
+def assemble_pattern(
+    gait: GaitSamples,
+    plan: FootstepPlan,
+    cfg: PatternConfig,
+    state: np.ndarray,
+    zmp: np.ndarray,
+    spectral_radius: float,
+    zmp_ref: np.ndarray | None = None,
+) -> WalkingPattern:
+    """A pattern from the horizontal CoM ``state`` [c, c', c''] per axis (N, 3, 2) at z_c."""
     n = gait.t.shape[0]
     com = np.empty((n, 3))
-    com[:, :2] = tr.state[:, 0]
+    com[:, :2] = state[:, 0]
     com[:, 2] = cfg.com_height
     com_vel = np.zeros((n, 3))
-    com_vel[:, :2] = tr.state[:, 1]
+    com_vel[:, :2] = state[:, 1]
     com_acc = np.zeros((n, 3))
-    com_acc[:, :2] = tr.state[:, 2]
+    com_acc[:, :2] = state[:, 2]
     return WalkingPattern(
         t=gait.t,
         com=com,
         com_vel=com_vel,
         com_acc=com_acc,
-        zmp=tr.zmp,
-        zmp_ref=gait.zmp_ref,
+        zmp=zmp,
+        zmp_ref=gait.zmp_ref if zmp_ref is None else zmp_ref,
         gait=gait,
         plan=plan,
         config=cfg,
-        spectral_radius=tracker.gains.spectral_radius,
+        spectral_radius=spectral_radius,
     )

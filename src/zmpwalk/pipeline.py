@@ -16,12 +16,14 @@ from zmpwalk.balance.controller import ControllerConfig
 from zmpwalk.config import Config, param
 from zmpwalk.footsteps.footstep import FootstepPlan
 from zmpwalk.memory import MemoryUse, check_memory
+from zmpwalk.online.source import OnlineWalk, online_pattern
 from zmpwalk.pattern import PatternConfig, WalkingPattern, generate_pattern, n_samples
 from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
 
 if TYPE_CHECKING:
     from zmpwalk.dynamics.correction import MultibodyCorrection
     from zmpwalk.kinematics.joint_trajectory import JointTrajectory
+    from zmpwalk.online.rollout import OnlineRollout
     from zmpwalk.robots.model import RobotModel
     from zmpwalk.simulation.mujoco_model import SimulationConfig
 
@@ -60,6 +62,10 @@ def _quiet(*_: Any) -> None:
     return None
 
 
+Source = FootstepPlan | OnlineWalk
+"""what a walk follows: a footstep plan, or a velocity command the walking QP steps to"""
+
+
 @dataclass(frozen=True)
 class PlannedRun:
     """A pattern and, with a robot, its joints (after the multibody correction if asked)."""
@@ -67,38 +73,54 @@ class PlannedRun:
     pattern: WalkingPattern
     joints: JointTrajectory | None = None
     correction: MultibodyCorrection | None = None
+    online: OnlineRollout | None = None
+    """the online walker's roll-out (landings, statistics) of an online walk"""
+
+
+def _samples(source: Source, dt: float) -> int:
+    return source.n_samples(dt) if isinstance(source, OnlineWalk) else n_samples(source, dt)
+
+
+def _duration(source: Source) -> float:
+    return source.duration
 
 
 def plan_run(
-    plan: FootstepPlan,
+    source: Source,
     config: PatternConfig,
     robot: RobotModel | None = None,
     multibody_correction: bool = False,
     on_stage: Stage = _quiet,
 ) -> PlannedRun:
-    """Pattern of ``plan``; with ``robot``, its joints (and the two-stage correction)."""
+    """Pattern of ``source``; with ``robot``, its joints (and the two-stage correction)."""
     from zmpwalk.exceptions import InvalidParameter
 
     if multibody_correction and robot is None:
         raise InvalidParameter(
             "multibody_correction", "needs a robot: add --robot bundled (or a description)"
         )
+    dt = config.dt
     if robot is not None:
-        check_memory(MemoryUse.run(n_samples(plan, config.dt), config.dt, robot.model.nv, False))
+        check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, False))
     on_stage("pattern")
-    pattern = generate_pattern(plan, config)
+    online = None
+    if isinstance(source, OnlineWalk):
+        check_memory(MemoryUse.pattern(source.n_samples(dt), dt))
+        pattern, online = online_pattern(source, config)
+    else:
+        pattern = generate_pattern(source, config)
     if robot is None:
-        return PlannedRun(pattern)
+        return PlannedRun(pattern, online=online)
     if not multibody_correction:
         from zmpwalk.kinematics.joint_trajectory import resolve_pattern
 
         on_stage("joints")
-        return PlannedRun(pattern, resolve_pattern(pattern, robot))
+        return PlannedRun(pattern, resolve_pattern(pattern, robot), online=online)
     from zmpwalk.dynamics.correction import correct_multibody_zmp
 
     on_stage("multibody correction")
     c = correct_multibody_zmp(pattern, robot)
-    return PlannedRun(c.pattern, c.trajectory, c)
+    return PlannedRun(c.pattern, c.trajectory, c, online)
 
 
 @dataclass(frozen=True)
@@ -119,17 +141,17 @@ class SimulatedRun:
 
 
 def simulate_run(
-    plan: FootstepPlan,
+    source: Source,
     settings: RunSettings,
     robot: RobotModel,
     on_stage: Stage = _quiet,
     on_tick: Tick = _quiet,
 ) -> SimulatedRun:
-    """Plan ``plan`` on ``robot`` and run it in MuJoCo with the balance controller."""
-    check_pushes(settings.pushes, plan.duration)
+    """Plan ``source`` on ``robot`` and run it in MuJoCo with the balance controller."""
+    check_pushes(settings.pushes, _duration(source))
     dt = settings.pattern.dt
-    check_memory(MemoryUse.run(n_samples(plan, dt), dt, robot.model.nv, True))
-    planned = plan_run(plan, settings.pattern, robot, settings.multibody_correction, on_stage)
+    check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, True))
+    planned = plan_run(source, settings.pattern, robot, settings.multibody_correction, on_stage)
     from zmpwalk.simulation.closed_loop import simulate
     from zmpwalk.simulation.mujoco_model import build_mujoco
 

@@ -23,6 +23,9 @@ from zmpwalk.results.output import ResultSet, check_out_dir
 @with_options(*cli_settings.WALK, *cli_settings.PATTERN, *cli_settings.CONTROLLER)
 @cli_settings.footsteps_option
 @cli_settings.standing_option
+@cli_settings.velocity_option
+@cli_settings.commands_option
+@cli_settings.duration_option
 @cli_settings.controller_option
 @cli_settings.robot_option(None)
 @cli_settings.out_option("out/plan")
@@ -30,6 +33,9 @@ def plan(
     values: Values,
     footsteps: Path | None,
     standing: float,
+    velocity: str | None,
+    commands: Path | None,
+    duration: float | None,
     controller: str,
     robot_name: str | None,
     out_dir: str,
@@ -41,23 +47,23 @@ def plan(
         PlanSummary,
         correction_summary,
         ik_summary,
+        online_summary,
         pattern_summary,
         robot_summary,
-    )  # fmt: skip
+    )
 
     robot = _load_robot(robot_name) if robot_name else None
     desc = robot.description if robot else cli_settings.robot_description(None)
-    footstep_plan = cli_settings.footstep_plan(values, footsteps, standing)
+    source = cli_settings.walk_source(values, footsteps, standing, velocity, commands, duration)
     cfg = cli_settings.pattern_config(values, controller, desc)
     with ResultSet(out_dir) as results, stage_progress() as progress:
-        planned = plan_run(
-            footstep_plan, cfg, robot, values["multibody_correction"], progress.stage
-        )
+        planned = plan_run(source, cfg, robot, values["multibody_correction"], progress.stage)
         summary = PlanSummary(
             pattern=pattern_summary(planned.pattern),
             robot=robot_summary(robot) if robot else None,
             ik=ik_summary(planned.joints) if planned.joints is not None else None,
             multibody_zmp=correction_summary(planned.correction) if planned.correction else None,
+            online=online_summary(planned.online) if planned.online else None,
         ).to_dict()
         progress.stage("writing results")
         _write_pattern_files(results, planned)
@@ -79,6 +85,10 @@ def _write_pattern_files(results: ResultSet, planned: Any) -> None:
 
     before = planned.correction.zmp_before if planned.correction else None
     write_trajectory_csv(results.path("trajectory.csv"), planned.pattern, before)
+    if planned.online is not None:
+        from zmpwalk.online.rollout import write_landings_csv
+
+        write_landings_csv(results.path("footsteps.csv"), planned.online.landings)
     if planned.joints is not None:
         write_joints_csv(results.path("joints.csv"), planned.joints)
 
@@ -100,6 +110,9 @@ def _draw(results: ResultSet) -> None:
 )
 @cli_settings.footsteps_option
 @cli_settings.standing_option
+@cli_settings.velocity_option
+@cli_settings.commands_option
+@cli_settings.duration_option
 @cli_settings.controller_option
 @cli_settings.dance_option
 @cli_settings.robot_option("bundled")
@@ -109,6 +122,9 @@ def walk(
     values: Values,
     footsteps: Path | None,
     standing: float,
+    velocity: str | None,
+    commands: Path | None,
+    duration: float | None,
     controller: str,
     dance: bool,
     robot_name: str,
@@ -118,10 +134,10 @@ def walk(
     """Plan, resolve and walk in MuJoCo with the stabilizer (trajectory, joints, sim.csv, summary, walk.png, video)."""
     check_out_dir(out_dir)
     robot = _load_robot(robot_name)
-    footstep_plan = cli_settings.footstep_plan(values, footsteps, standing)
+    source = cli_settings.walk_source(values, footsteps, standing, velocity, commands, duration)
     cfg = cli_settings.pattern_config(values, controller, robot.description)
     run_settings = cli_settings.run_settings(values, cfg, dance, values["multibody_correction"])
-    _simulate("walk", footstep_plan, run_settings, robot, out_dir, report)
+    _simulate("walk", source, run_settings, robot, out_dir, report)
 
 
 _STAND_PATTERN = tuple(o for o in cli_settings.PATTERN if o.name != "step_height")

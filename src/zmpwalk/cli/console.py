@@ -55,11 +55,29 @@ def stage_progress() -> Iterator[StageProgress]:
 def report_plan(summary: dict[str, Any]) -> None:
     err = summary["zmp_tracking_error"]
     ctrl = summary["inputs"]["controller"]["name"]
+    rho = summary["spectral_radius"]
+    stability = f", spectral radius {rho:.6f}" if rho is not None else ""
     out_console.print(
         f"planned {summary['n_steps']} steps over {summary['duration']:.2f} s with the {ctrl} "
-        f"controller: ZMP tracking error max {err['max'] * 1e3:.2f} mm, "
-        f"spectral radius {summary['spectral_radius']:.6f}"
+        f"controller: ZMP tracking error max {err['max'] * 1e3:.2f} mm{stability}"
     )
+    if summary.get("online"):
+        report_online(summary["online"])
+
+
+def report_online(online: dict[str, Any]) -> None:
+    """The online walker's figures: command tracking, replans, solve times, ZMP margin."""
+    out_console.print(
+        f"  online: {online['n_landings']} footsteps placed, {online['n_replans']} replans, QP "
+        f"{online['qp_solve_time_median'] * 1e6:.0f} us median ({online['qp_solve_time_max'] * 1e6:.0f} "
+        f"max), smallest planned ZMP margin {online['min_zmp_margin'] * 1e3:.1f} mm"
+    )
+    for v in online["velocity"]:
+        c, a = v["commanded"], v["achieved"]
+        out_console.print(
+            f"  command ({c['vx']:g}, {c['vy']:g}, {c['wz']:g}) from {v['t_start']:.1f} s: achieved "
+            f"({a['vx']:.3f}, {a['vy']:.3f}, {a['wz']:.3f}) m/s, m/s, rad/s over {v['n_steps']} steps"
+        )
 
 
 def _mm(x: float | None) -> str:
@@ -88,6 +106,8 @@ def report_simulation(summary: dict[str, Any]) -> None:
         f"{head}; ZMP inside the support polygon {inside:.1f}% of the time; "
         f"{s['real_time_factor']:.1f}x real time"
     )
+    if summary.get("online"):
+        report_online(summary["online"])
     for push in s["pushes"]:
         out_console.print("  " + _push_line(push, summary["command"]))
     if summary.get("video_note"):

@@ -19,6 +19,9 @@ from zmpwalk.cli.options import FieldOption, Values, option
 from zmpwalk.config import params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
+from zmpwalk.online.commands import CommandSchedule, load_commands
+from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig
+from zmpwalk.online.source import OnlineWalk
 from zmpwalk.pattern import CONTROLLERS, TRACKERS, PatternConfig
 from zmpwalk.pipeline import RunSettings
 from zmpwalk.reference.gait import GaitConfig
@@ -52,7 +55,12 @@ CONTROLLER = (
     FieldOption(MpcConfig, "r_w", "controller"),
     FieldOption(MpcConfig, "terminal_cost", "controller"),
     FieldOption(RunSettings, "multibody_correction", "controller"),
+    FieldOption(FixedPlanConfig, "sampling_period", "controller", prefix="qp-"),
+    FieldOption(FixedPlanConfig, "horizon", "controller", prefix="qp-"),
+    FieldOption(FixedPlanConfig, "backend", "controller", prefix="qp-"),
 )
+ONLINE_SHARED = ("sampling_period", "horizon", "backend")
+"""walking-QP settings that --controller qp and an online walk share"""
 STABILIZER = (
     FieldOption(ControllerConfig, "stabilizer", "simulation"),
     FieldOption(StabilizerGains, "k_c", "simulation"),
@@ -89,6 +97,19 @@ controller_option = option(
     "--controller", group="controller", type=click.Choice(CONTROLLERS),
     default="preview", show_default=True, help="ZMP tracker",
 )  # fmt: skip
+velocity_option = option(
+    "--velocity", group="walk", type=str, default=None, sets=("vx", "vy", "wz"),
+    help="walk online under a constant command VX,VY,WZ [m/s, m/s, rad/s] (heading frame); "
+    "the walking QP places the footsteps",
+)  # fmt: skip
+commands_option = option(
+    "--commands", group="walk", type=Path, default=None, sets=("commands",),
+    help="walk online under a schedule: a CSV with columns t,vx,vy,wz, each held from its t",
+)  # fmt: skip
+duration_option = option(
+    "--duration", group="walk", type=float, default=None, sets=("duration",),
+    help="length of an online walk [s] (> 0)  [default: 10 with --velocity or --commands]",
+)  # fmt: skip
 dance_option = option(
     "--dance", "dance", group="simulation", is_flag=True, sets=("arm_motion",),
     help="move the arms to a rhythm while balancing (hand tasks embedded in the CoM Jacobian)",
@@ -114,6 +135,45 @@ def out_option(default: str) -> Any:
         "--out", "out_dir", group="output", type=str, default=default, show_default=True,
         sets=("out",), help="output folder (its earlier zmpwalk results are replaced)",
     )  # fmt: skip
+
+
+def walk_source(
+    values: Values,
+    footsteps: Path | None,
+    standing: float,
+    velocity: str | None,
+    commands: Path | None,
+    duration: float | None,
+) -> FootstepPlan | OnlineWalk:
+    """A footstep plan, or an online walk under ``--velocity`` / ``--commands``."""
+    if velocity is None and commands is None:
+        if duration is not None:
+            raise InvalidParameter(
+                "duration", "sets the length of an online walk: add --velocity or --commands"
+            )
+        return footstep_plan(values, footsteps, standing)
+    if velocity is not None and commands is not None:
+        raise InvalidParameter("commands", "give --velocity or --commands, not both")
+    if footsteps is not None:
+        raise InvalidParameter(
+            "footsteps", "an online walk places its own footsteps: drop --footsteps"
+        )
+    schedule = load_commands(commands) if commands is not None else _constant(velocity or "")
+    timing = StepTiming(**values.of(StepTiming, WALK))
+    qp = QpMpcConfig(
+        **{k: v for k, v in values.of(FixedPlanConfig, CONTROLLER).items() if k in ONLINE_SHARED},
+        step_width=values["step_width"],
+    )
+    return OnlineWalk(schedule, 10.0 if duration is None else duration, qp, timing)
+
+
+def _constant(text: str) -> CommandSchedule:
+    parts = text.split(",")
+    try:
+        vx, vy, wz = (float(p) for p in parts)
+    except ValueError:
+        raise InvalidParameter("vx", f"expected three numbers VX,VY,WZ, got {text!r}") from None
+    return CommandSchedule.constant(vx, vy, wz)
 
 
 def footstep_plan(values: Values, footsteps: Path | None, standing: float) -> FootstepPlan:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from zmpwalk.config import Config, param
 from zmpwalk.constants import GRAVITY
@@ -77,6 +78,8 @@ class QpMpcConfig(Config):
 @dataclass(frozen=True)
 class FixedPlanConfig(Config):
     """The walking QP on a given footstep plan: ZMP tracking under the polygon constraints."""
+
+    name: ClassVar[str] = "qp"
 
     sampling_period: float = param(
         0.1, "MPC sampling period T: the jerk is held over it", "s", gt=0.0, le=0.5

@@ -152,11 +152,12 @@ class PlanSummary:
     robot: RobotSummary | None = None
     ik: dict[str, Any] | None = None
     multibody_zmp: CorrectionSummary | None = None
+    online: OnlineSummary | None = None
 
     def to_dict(self) -> dict[str, Any]:
         out = to_json_dict(self.pattern)
         out["command"] = "plan"
-        for name in ("robot", "ik", "multibody_zmp"):
+        for name in ("robot", "ik", "multibody_zmp", "online"):
             value = getattr(self, name)
             if value is not None:
                 out[name] = to_json_dict(value)
@@ -213,6 +214,8 @@ class RunSummary:
     video_note: str | None = None
     pushes: list[dict[str, Any]] | None = None
     """the pushes applied (time, impulse, direction, duration)"""
+    online: OnlineSummary | None = None
+    """the online walker's figures, for a walk under a velocity command"""
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = to_json_dict(self)
@@ -260,4 +263,54 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
         else None,
         standing=standing_summary(run.log, simulation.pushes) if command == "stand" else None,
         pushes=[dataclasses.asdict(p) for p in s.pushes],
+        online=online_summary(run.planned.online) if run.planned.online else None,
+    )
+
+
+@dataclass(frozen=True)
+class VelocityFigures:
+    """Commanded against achieved mean velocity over the steady steps of one command.
+
+    (vx, vy) [m/s] in the feet's heading frame, wz [rad/s].
+    """
+
+    t_start: float
+    t_end: float
+    commanded: dict[str, float]
+    achieved: dict[str, float]
+    n_steps: int
+
+
+@dataclass(frozen=True)
+class OnlineSummary:
+    """The online walker's figures: tracking of the command, replans, solve times, margin."""
+
+    velocity: list[VelocityFigures]
+    n_replans: int
+    n_landings: int
+    qp_solve_time_median: float
+    """build + solve of one replan [s]"""
+    qp_solve_time_max: float
+    """[s]"""
+    min_zmp_margin: float
+    """least distance of the planned ZMP inside the support polygon [m]"""
+
+
+def online_summary(rollout: Any) -> OnlineSummary:
+    """The summary block of an :class:`~zmpwalk.online.rollout.OnlineRollout`."""
+    st = rollout.stats
+
+    def axes(v: tuple[float, float, float]) -> dict[str, float]:
+        return dict(zip(("vx", "vy", "wz"), map(float, v), strict=True))
+
+    return OnlineSummary(
+        velocity=[
+            VelocityFigures(s.t_start, s.t_end, axes(s.commanded), axes(s.achieved), s.n_steps)
+            for s in st.segments
+        ],
+        n_replans=st.n_replans,
+        n_landings=len(rollout.landings),
+        qp_solve_time_median=st.solve_time_median,
+        qp_solve_time_max=st.solve_time_max,
+        min_zmp_margin=st.min_zmp_margin,
     )

@@ -25,6 +25,13 @@ COLUMNS: dict[str, dict[str, str]] = {
         "right_yaw": "rad: sole heading",
         "phase": "text: support phase, double | left | right (the support foot)",
     },
+    "footsteps.csv": {
+        "t_land": "s: when the foot lands",
+        "side": "text: left | right",
+        "x": "m: sole centre",
+        "y": "m: sole centre",
+        "yaw": "rad: sole heading",
+    },
     "joints.csv": {
         "t": "s: time",
         **{f"base_{a}": "m: base (root link) position" for a in _XYZ},

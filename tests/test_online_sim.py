@@ -1,0 +1,102 @@
+"""Online walking in MuJoCo and on the command line: velocity commands the walking QP steps to."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from zmpwalk.cli import app
+from zmpwalk.online.commands import Command, CommandSchedule
+from zmpwalk.online.source import OnlineWalk
+from zmpwalk.pattern import PatternConfig
+from zmpwalk.pipeline import RunSettings, simulate_run
+
+SCHEDULE = CommandSchedule(
+    [
+        Command(0.0, 0.3, 0.0, 0.0),
+        Command(3.0, 0.0, 0.0, 0.0),
+        Command(4.5, -0.2, 0.0, 0.0),
+        Command(7.0, 0.0, 0.0, 0.3),
+        Command(9.5, 0.0, 0.1, 0.0),
+    ]
+)
+
+
+@pytest.mark.parametrize(
+    ("commands", "duration"),
+    [
+        (CommandSchedule.constant(0.3, 0.0, 0.0), 10.0),
+        (CommandSchedule.constant(0.0, 0.1, 0.0), 10.0),
+        (CommandSchedule.constant(0.0, 0.0, 0.3), 10.0),
+        (SCHEDULE, 12.0),
+    ],
+    ids=["vx", "vy", "wz", "schedule"],
+)
+def test_the_robot_walks_the_command_and_ends_where_planned(bundled, commands, duration) -> None:
+    desc = bundled.description
+    cfg = PatternConfig(com_height=desc.com_height, sole=desc.soles["left"].shape)
+    run = simulate_run(
+        OnlineWalk(commands, duration), RunSettings(pattern=cfg, video=False), bundled
+    )
+    assert not run.log.fell
+    planned = run.pattern.com[-1, :2]
+    travelled = np.sum(np.linalg.norm(np.diff(run.pattern.com[:, :2], axis=0), axis=1))
+    miss = np.linalg.norm(run.log.com_true[-1, :2] - planned)
+    # where it ends, against the planned path's length (a turn in place has a short one)
+    assert miss <= 0.15 * max(travelled, 0.1), (miss, travelled)
+    inside = run.log.inside_margin[np.isfinite(run.log.inside_margin)]
+    assert np.mean(inside > 0) > 0.95
+
+
+def test_cli_walks_online_and_reports_the_online_block(tmp_path) -> None:
+    out = tmp_path / "plan"
+    result = CliRunner().invoke(
+        app, ["plan", "--velocity", "0.3,0,0", "--duration", "6", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    online = summary["online"]
+    assert online["n_replans"] >= 55  # every 0.1 s over 6 s
+    assert online["min_zmp_margin"] > 0
+    rows = (out / "footsteps.csv").read_text().splitlines()
+    assert rows[0] == "t_land,side,x,y,yaw"
+    assert len(rows) - 1 == online["n_landings"] == len(summary["inputs"]["plan"]["footsteps"]) - 2
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("t,vx,vy,wz\n0,0.3,0,0\n1,abc,0,0\n", ("row 3", "vx")),
+        ("t,vx,vy\n0,0.3,0\n", ("wz",)),
+    ],
+)
+def test_malformed_commands_file_names_row_and_column(tmp_path, text, words) -> None:
+    path = tmp_path / "cmd.csv"
+    path.write_text(text)
+    result = CliRunner().invoke(
+        app, ["plan", "--commands", str(path), "--out", str(tmp_path / "o")]
+    )
+    assert result.exit_code == 2, result.output
+    for word in words:
+        assert word in result.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_command_beyond_the_step_limits_is_refused_with_the_maximum(tmp_path) -> None:
+    result = CliRunner().invoke(app, ["plan", "--velocity", "2,0,0", "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert "--velocity" in result.output
+    assert "0.5" in result.output  # vx_max = max_step_length / step period = 0.4 / 0.8 m/s
+
+
+def test_qp_controller_on_a_fixed_plan(tmp_path) -> None:
+    out = tmp_path / "qp"
+    result = CliRunner().invoke(
+        app, ["plan", "--steps", "3", "--controller", "qp", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["inputs"]["controller"]["name"] == "qp"
