@@ -255,7 +255,7 @@ def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
     """Replay a run in a browser 3D viewer (viser); prints its URL, serves until Ctrl-C."""
     _check_run_dir(run_dir)
     try:
-        from zmpwalk.viewer import serve_replay
+        from zmpwalk.viewer.replay import serve_replay
     except ImportError as err:
         from zmpwalk.exceptions import ZmpwalkError
 

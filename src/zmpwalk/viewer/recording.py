@@ -223,7 +223,7 @@ class RecordedRun:
         """The scene at time ``t`` [s]: each quantity from its own file's sample at or before t."""
         t = float(min(max(t, self.t0), self.duration))
         tr, k = self.traj, self._index(self.traj["t"], t)
-        feet = {
+        feet: dict[str, np.ndarray] = {
             s: np.array([tr[f"{s}_x"][k], tr[f"{s}_y"][k], tr[f"{s}_z"][k], tr[f"{s}_yaw"][k]])
             for s in SIDES
         }
