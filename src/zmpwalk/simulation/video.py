@@ -70,7 +70,7 @@ def _backends() -> tuple[str, ...]:
 
 
 def _not_a_backend(value: str) -> str:
-    return f"MUJOCO_GL={value} is not an OpenGL backend of MuJoCo ({', '.join(_backends())})"
+    return f"MUJOCO_GL={value} is not an OpenGL backend of MuJoCo; known: {', '.join(_backends())}"
 
 
 def mp4_available() -> bool:
