@@ -34,6 +34,8 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python bench/bench_pattern.py
 	$(BIN)/python bench/bench_kinematics.py
 	$(BIN)/python bench/bench_simulation.py
+	$(BIN)/python bench/bench_online.py
+	$(BIN)/python bench/bench_memory.py
 
 clean: clean-cache
 	rm -rf $(VENV) out .pytest_cache
