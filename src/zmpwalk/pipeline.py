@@ -97,7 +97,8 @@ def plan_run(
 
     if multibody_correction and robot is None:
         raise InvalidParameter(
-            "multibody_correction", "needs a robot: add --robot bundled (or a description)"
+            "multibody_correction",
+            "needs a robot: the multibody ZMP is that of its resolved joints",
         )
     dt = config.dt
     if robot is not None:
