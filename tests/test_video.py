@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 import subprocess
 import sys
@@ -113,8 +112,10 @@ def run_box(recorder, box, duration: float, dt: float = 0.005) -> list[float]:
 
 def test_recorder_keeps_one_state_per_frame_period(recorder, box) -> None:
     kept = run_box(recorder, box, 0.5, dt=0.006)
-    # ticks every 6 ms, frames every 40 ms: the first tick at or after each k * 40 ms
-    expected = [0.006 * math.ceil(k * 0.04 / 0.006 - 1e-6) for k in range(13)]
+    # ticks every 6 ms, a frame every 1/FPS: the first tick at or after each k / FPS
+    period = 1.0 / video.FPS
+    ticks = 0.006 * np.arange(84)  # the ticks before 0.5 s
+    expected = [ticks[ticks >= k * period - 1e-9][0] for k in range(int(0.498 / period) + 1)]
     np.testing.assert_allclose(kept, expected, atol=1e-9)
     assert (
         box[0].vis.quality.offsamples == mujoco.MjModel.from_xml_string(BOX).vis.quality.offsamples
@@ -152,7 +153,7 @@ def test_gif_holds_every_frame(recorder, box, tmp_path) -> None:
     assert path == tmp_path / "walk.gif"
     with Image.open(path) as gif:
         assert gif.n_frames == n
-        assert gif.info["duration"] == 40
+        assert gif.info["duration"] == round(1000 / video.FPS)
         assert gif.size == video.SIZE
         decoded = np.asarray(gif.convert("RGB"), dtype=float)
     assert np.abs(decoded - first).mean() < 4.0  # 255 colours, no dithering

@@ -32,8 +32,8 @@ import numpy as np
 if TYPE_CHECKING:
     import mujoco
 
-FPS = 25.0
-"""frames per second of simulated time"""
+FPS = 20.0
+"""frames per second of simulated time (each frame costs ~9 ms of software rendering)"""
 SIZE = (480, 360)
 """width, height [pixels]"""
 
