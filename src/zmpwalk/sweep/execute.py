@@ -1,0 +1,71 @@
+"""One run of a sweep, start to finish, in whichever process runs it."""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+from zmpwalk.exceptions import ZmpwalkError
+from zmpwalk.sweep.model import worker_models
+from zmpwalk.sweep.parameters import build_run
+from zmpwalk.sweep.spec import RunSpec, SweepSpec, model_rng
+
+METRICS = (
+    "fell", "fall_time", "distance_ratio", "zmp_rms", "zmp_max", "inside_share",
+    "recovery_steps", "wall_time", "error",
+)  # fmt: skip
+"""the result columns of a run, after its index, its seed and its varied parameters"""
+
+
+def execute_run(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
+    """Plan and simulate ``run`` of ``spec``; its row (index, seed, parameters, figures).
+
+    The robot's models are built once per process (:func:`worker_models`). A run
+    that fails midway (a pose the kinematics cannot reach, a design that is not
+    stable, any exception) is a row with its error and no figures, not a failed
+    sweep.
+    """
+    from zmpwalk.pipeline import plan_run
+    from zmpwalk.results.sim_files import simulation_summary
+    from zmpwalk.simulation.closed_loop import simulate
+
+    start = time.perf_counter()
+    row: dict[str, Any] = {"run": run.index, "seed": run.seed, **run.params}
+    models = worker_models(spec.robot)
+    desc = models.robot.description
+    try:
+        built = build_run(spec.run, {**spec.options, **run.params}, desc)
+        s = built.settings
+        planned = plan_run(built.plan, s.pattern, models.robot, s.multibody_correction)
+        mj = models.simulated(s.simulation, built.variation, s.pattern.sole, model_rng(run.seed))
+        log = simulate(planned.pattern, models.robot, s.controller, s.simulation, s.pushes, mj=mj)
+        summary = simulation_summary(log, planned.pattern)
+        row.update(
+            fell=summary.fell,
+            fall_time=summary.fall_time,
+            distance_ratio=summary.distance_ratio,
+            zmp_rms=summary.zmp_error.rms,
+            zmp_max=summary.zmp_error.max,
+            inside_share=summary.zmp_inside_support_share,
+            recovery_steps=0,
+            error=None,
+        )
+    except Exception as err:  # one run's failure is its row, the campaign goes on
+        text = (str(err).strip().splitlines() or [""])[0]
+        if not isinstance(err, ZmpwalkError):
+            text = f"{type(err).__name__}: {text}"
+        row.update({k: None for k in METRICS}, error=text)
+    row["wall_time"] = time.perf_counter() - start
+    return {k: _plain(v) for k, v in row.items()}
+
+
+def _plain(value: Any) -> Any:
+    """Python scalars (no numpy types) for the CSV and for Ray's transport."""
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if hasattr(value, "item"):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -1,0 +1,244 @@
+"""The parameters a sweep spec may set or vary, and one run's settings built from them.
+
+A spec names an option the way the command line does, in snake case (``k_c``,
+``servo_kp``, ``push_impulse``). The options of ``walk`` and ``stand`` come from
+the command line's own tables (:mod:`zmpwalk.cli.settings`), so each name maps to
+the config class and field it sets, with that field's bounds; the settings of a
+run are then built by the same functions as the command line's. Three groups are
+declared here: the few plain options of the commands (``standing``, ``duration``,
+``controller``, ``dance``, ``robot``), and the model parameters a campaign varies
+on the simulated robot (:class:`ModelVariation`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from zmpwalk.cli import settings as cli_settings
+from zmpwalk.cli.options import FieldOption, Values
+from zmpwalk.config import Config, Param, default_of, field_param, param
+from zmpwalk.exceptions import InvalidParameter
+from zmpwalk.footsteps import FootstepPlan, SoleShape
+from zmpwalk.footsteps import standing as standing_plan
+from zmpwalk.pattern import CONTROLLERS
+from zmpwalk.pipeline import RunSettings
+from zmpwalk.robots.description import RobotDescription
+from zmpwalk.simulation.log import check_pushes
+
+RUNS = ("walk", "stand")
+"""the kinds of run a sweep repeats"""
+
+
+@dataclass(frozen=True)
+class ModelVariation(Config):
+    """How the simulated robot differs from the nominal model the controller keeps.
+
+    ``mass_scale`` multiplies every body's mass and inertia. ``mass_noise`` and
+    ``inertia_noise`` are relative standard deviations: each body's mass is
+    multiplied by ``1 + mass_noise z`` and its inertia by ``1 + inertia_noise z'``
+    (z, z' independent standard normals truncated at 3, drawn from the run's seed).
+    The soles (``sole_length``, ``sole_width``) are part of the robot's design: the
+    planner's support polygon and the simulated feet change together.
+    """
+
+    mass_scale: float = param(
+        1.0, "mass and inertia factor of every body (simulated robot)", ge=0.5, le=2.0
+    )
+    mass_noise: float = param(
+        0.0, "relative standard deviation of each body's mass (simulated robot)", ge=0.0, le=0.3
+    )
+    inertia_noise: float = param(
+        0.0, "relative standard deviation of each body's inertia (simulated robot)", ge=0.0, le=0.3
+    )
+    sole_length: float | None = param(
+        None, "sole length (the robot's when unset)", "m", gt=0.05, le=0.5
+    )
+    sole_width: float | None = param(
+        None, "sole width (the robot's when unset)", "m", gt=0.03, le=0.3
+    )
+
+    @property
+    def nominal_masses(self) -> bool:
+        """True when the simulated masses and inertias are the nominal ones."""
+        return self.mass_scale == 1.0 and self.mass_noise == 0.0 and self.inertia_noise == 0.0
+
+
+@dataclass(frozen=True)
+class CommandOptions(Config):
+    """The options of ``walk`` and ``stand`` that are no config field."""
+
+    standing: float = param(1.0, "standing time at the start and at the end of a walk", "s", ge=0.0)
+    duration: float = param(5.0, "standing time of a stand", "s", gt=0.0)
+    controller: str = param("preview", "ZMP tracker of a walk", choices=tuple(CONTROLLERS))
+    dance: bool = param(False, "move the arms to a rhythm while balancing")
+    robot: str = param("bundled", "'bundled', 'talos' or a robot description YAML")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A name a spec may use: the config class and field it sets."""
+
+    name: str
+    cls: type
+    field: str
+    option: FieldOption | None = None
+    """the command line's option, for the options of walk and stand"""
+
+    @property
+    def meta(self) -> Param:
+        f = next(f for f in dataclasses.fields(self.cls) if f.name == self.field)
+        p = field_param(f)
+        assert p is not None, f"{self.cls.__name__}.{self.field} has no param()"
+        return p
+
+    @property
+    def kind(self) -> type:
+        """bool, int, float or str."""
+        p = self.meta
+        if p.choices is not None:
+            return str
+        f = next(f for f in dataclasses.fields(self.cls) if f.name == self.field)
+        text = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", "str")
+        names = [t.strip() for t in text.split("|") if t.strip() != "None"]
+        kind = {"int": int, "float": float, "bool": bool}.get(names[0] if names else "", str)
+        return int if p.integer else kind
+
+    @property
+    def numeric(self) -> bool:
+        """A number taking any value in an interval (may be sampled uniformly or normally)."""
+        return self.kind is float
+
+    @property
+    def multiple(self) -> bool:
+        return self.option is not None and self.option.multiple
+
+    @property
+    def variable(self) -> bool:
+        """May be varied: the robot is one per sweep (its models are built once per worker)."""
+        return self.name != "robot"
+
+
+_STAND_PATTERN = tuple(o for o in cli_settings.PATTERN if o.name != "step_height")
+_STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
+_NOT_IN_SWEEPS = ("video",)
+"""options a sweep sets itself (no video of thousands of runs)"""
+
+OPTIONS: dict[str, tuple[FieldOption, ...]] = {
+    "walk": (
+        *cli_settings.WALK, *cli_settings.PATTERN, *cli_settings.CONTROLLER,
+        *cli_settings.STABILIZER, *cli_settings.PHYSICS, *cli_settings.PUSHES,
+    ),
+    "stand": (
+        *_STAND_WIDTH, *_STAND_PATTERN, *cli_settings.STABILIZER, *cli_settings.PHYSICS,
+        *cli_settings.PUSHES,
+    ),
+}  # fmt: skip
+"""the command line's options of each run (as ``zmpwalk walk`` and ``zmpwalk stand``)"""
+_PLAIN = {
+    "walk": ("standing", "controller", "dance", "robot"),
+    "stand": ("duration", "dance", "robot"),
+}
+
+
+def parameters(run: str) -> dict[str, Parameter]:
+    """Every name a spec of ``run`` may set, in the help's order."""
+    out: dict[str, Parameter] = {}
+    for o in OPTIONS[run]:
+        if o.dest not in _NOT_IN_SWEEPS:
+            out[o.dest] = Parameter(o.dest, o.cls, o.name, o)
+    for name in _PLAIN[run]:
+        out[name] = Parameter(name, CommandOptions, name)
+    for f in dataclasses.fields(ModelVariation):
+        out[f.name] = Parameter(f.name, ModelVariation, f.name)
+    return out
+
+
+def spec_key(err: InvalidParameter, run: str) -> str:
+    """The spec name of the field an error names (the field itself when none sets it)."""
+    for p in parameters(run).values():
+        if p.field == err.field and (err.owner is None or p.cls is err.owner):
+            return p.name
+    return err.field
+
+
+def _default(o: FieldOption) -> Any:
+    """The command line's default of ``o``."""
+    if o.multiple:
+        return ()
+    if o.default != "<field default>":
+        return o.default
+    try:
+        return default_of(o.cls, o.name)
+    except KeyError:
+        return None
+
+
+@dataclass(frozen=True)
+class BuiltRun:
+    """What one run needs: its footsteps, its settings, the simulated robot's variation."""
+
+    plan: FootstepPlan
+    settings: RunSettings
+    variation: ModelVariation
+    robot: str
+
+
+def build_run(run: str, values: Mapping[str, Any], robot: RobotDescription) -> BuiltRun:
+    """The footsteps and settings of a ``run`` with parameter ``values`` (names -> values).
+
+    Validates every value (bounds, relations, the footstep limits, the pushes
+    within the run, the control period against the physics step); raises
+    :class:`InvalidParameter` naming the config field.
+    """
+    table = parameters(run)
+    opts = Values({o.dest: _default(o) for o in OPTIONS[run]})
+    opts["video"] = False
+    plain: dict[str, Any] = {}
+    model: dict[str, Any] = {}
+    for name, value in values.items():
+        p = table[name]
+        if p.cls is CommandOptions:
+            plain[name] = value
+        elif p.cls is ModelVariation:
+            model[name] = value
+        elif p.multiple:
+            opts[name] = tuple(value) if isinstance(value, (list, tuple)) else (value,)
+        else:
+            opts[name] = value
+    command = CommandOptions(**plain)
+    variation = ModelVariation(**model)
+    if run == "walk":
+        plan = cli_settings.footstep_plan(opts, None, command.standing)
+        cfg = cli_settings.pattern_config(opts, command.controller, robot)
+    else:
+        plan = standing_plan(opts["step_width"], command.duration)
+        cfg = cli_settings.pattern_config(opts, "preview", robot)
+    if variation.sole_length is not None or variation.sole_width is not None:
+        cfg = cfg.replace(
+            sole=SoleShape(
+                length=variation.sole_length or cfg.sole.length,
+                width=variation.sole_width or cfg.sole.width,
+            )
+        )
+    multibody = bool(opts["multibody_correction"]) if run == "walk" else False
+    settings = cli_settings.run_settings(opts, cfg, command.dance, multibody)
+    plan.validate(cfg.limits, cfg.sole)
+    check_pushes(settings.pushes, plan.duration)
+    _check_period(cfg.dt, settings.simulation.timestep)
+    return BuiltRun(plan, settings, variation, command.robot)
+
+
+def _check_period(dt: float, timestep: float) -> None:
+    n_sub = round(dt / timestep)
+    if n_sub < 1 or abs(n_sub * timestep - dt) > 1e-9:
+        raise InvalidParameter(
+            "dt", f"must be a multiple of the physics step {timestep:g} s, got {dt:g}"
+        )
+
+
+def is_finite_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)

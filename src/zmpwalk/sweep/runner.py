@@ -1,0 +1,257 @@
+"""Run a sweep: check every run, skip the finished ones, run the rest on Ray, write the results.
+
+Engines: ``workers=1`` (and no address) runs the runs one after the other in this
+process, without Ray. Otherwise every run is a Ray task (one CPU each) on a local
+Ray started with ``num_cpus=workers`` (the machine's cores by default) or, with
+``address``, on an existing Ray cluster. A bounded number of tasks is in flight
+(twice the CPUs); each row is written to results.csv as its task finishes.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from zmpwalk.sweep.execute import execute_run
+from zmpwalk.sweep.results import SUMMARY, ResultsFile, write_json
+from zmpwalk.sweep.spec import RunSpec, SpecError, SweepSpec, check_runs, load_spec
+
+Row = dict[str, Any]
+
+
+@dataclass
+class SweepResult:
+    """What a call of :func:`run_sweep` did, and where its files are."""
+
+    out_dir: Path
+    total: int
+    """runs in the spec"""
+    ran: int
+    """runs this call ran (the others were in results.csv already)"""
+    rows: list[Row]
+    """every finished run, by index"""
+    elapsed: float
+    """seconds of this call, from its first run to its last row [s]"""
+    engine: str
+    """'serial' or 'ray'"""
+    workers: int
+    summary: dict[str, Any] = field(default_factory=dict)
+    figures: list[Path] = field(default_factory=list)
+
+    @property
+    def falls(self) -> int:
+        return sum(bool(r["fell"]) for r in self.rows)
+
+    @property
+    def errors(self) -> int:
+        return sum(r["error"] is not None for r in self.rows)
+
+
+def run_sweep(
+    spec: SweepSpec | str | Path,
+    out_dir: str | Path,
+    workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    figures: bool = True,
+) -> SweepResult:
+    """Run the sweep ``spec`` (a :class:`SweepSpec` or a spec file) into ``out_dir``.
+
+    Every run is checked before the first starts (a bad spec raises
+    :class:`SpecError` naming its key, and writes nothing). Runs already in
+    ``out_dir/results.csv`` are skipped; a folder holding another spec's results
+    is refused. ``workers``: 1 runs in this process without Ray; N starts a local
+    Ray with N CPUs (default: this machine's cores); with ``address`` the sweep
+    joins that Ray cluster and uses its CPUs (at most ``workers`` tasks at once
+    when given). Writes results.csv, summary.json and, with ``figures``, one PNG
+    per varied parameter.
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise SpecError("workers", f"must be an integer >= 1, got {workers!r}")
+    runs = check_runs(spec)
+    serial = workers == 1 and address is None
+    n_workers = workers or (os.cpu_count() or 1)
+    out = Path(out_dir)
+    with ResultsFile(out, spec) as results:
+        done = results.open()
+        pending = [r for r in runs if r.index not in done]
+        rows = dict(done)
+        start = time.perf_counter()
+        with _Progress(spec.size, done.values(), progress) as bar:
+            source = (
+                _serial_rows(spec, pending)
+                if serial
+                else _ray_rows(spec, pending, workers, address)
+            )
+            try:
+                for row in source:
+                    results.append(row)
+                    rows[row["run"]] = row
+                    bar.advance(row)
+            except KeyboardInterrupt:
+                bar.note(
+                    f"interrupted: {len(rows)} of {spec.size} runs are in {results.path}; "
+                    "run the same command again to finish"
+                )
+                raise
+            finally:
+                close = getattr(source, "close", None)
+                if close is not None:
+                    close()
+        elapsed = time.perf_counter() - start
+    result = SweepResult(
+        out_dir=out,
+        total=spec.size,
+        ran=len(rows) - len(done),
+        rows=[rows[i] for i in sorted(rows)],
+        elapsed=elapsed,
+        engine="serial" if serial else "ray",
+        workers=1 if serial else n_workers,
+    )
+    from zmpwalk.sweep.report import plot_sweep, sweep_summary
+
+    result.summary = sweep_summary(spec, result.rows)
+    if figures:
+        result.figures = plot_sweep(spec, result.rows, out)
+        result.summary["figures"] = [p.name for p in result.figures]
+    write_json(out / SUMMARY, result.summary)
+    return result
+
+
+def _serial_rows(spec: SweepSpec, pending: list[RunSpec]) -> Iterator[Row]:
+    for run in pending:
+        yield execute_run(spec, run)
+
+
+def _ray_rows(
+    spec: SweepSpec, pending: list[RunSpec], workers: int | None, address: str | None
+) -> Iterator[Row]:
+    """The rows of ``pending`` as their Ray tasks finish (in any order)."""
+    import ray
+
+    started = False
+    if not ray.is_initialized():
+        quiet: dict[str, Any] = {"logging_level": "ERROR", "log_to_driver": False}
+        if address is not None:
+            ray.init(address=address, **quiet)
+        else:
+            ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
+        started = True
+    inflight: dict[Any, RunSpec] = {}
+    try:
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        slots = 2 * (min(workers, cpus) if workers else cpus)
+        task = ray.remote(num_cpus=1)(execute_run)
+        spec_ref = ray.put(spec)
+        queue = iter(pending)
+
+        def submit() -> None:
+            run = next(queue, None)
+            if run is not None:
+                inflight[task.remote(spec_ref, run)] = run
+
+        for _ in range(slots):
+            submit()
+        while inflight:
+            ready, _ = ray.wait(list(inflight), num_returns=1)
+            for ref in ready:
+                inflight.pop(ref)
+                submit()
+                yield ray.get(ref)
+    finally:
+        for ref in inflight:
+            ray.cancel(ref, force=True)
+        if started:
+            ray.shutdown()
+
+
+class _Progress:
+    """A rich bar on a terminal (runs done, falls so far, ETA); a line now and then otherwise."""
+
+    def __init__(self, total: int, done: Any, enabled: bool) -> None:
+        rows = list(done)
+        self.total = total
+        self.count = len(rows)
+        self.falls = sum(bool(r["fell"]) for r in rows)
+        self.errors = sum(r["error"] is not None for r in rows)
+        self.enabled = enabled
+        self.start = time.perf_counter()
+        self.first = self.count
+        self.last_line = 0.0
+        self.bar: Any = None
+        self.task: Any = None
+        from zmpwalk.cli.console import err_console
+
+        self.console = err_console
+
+    def __enter__(self) -> _Progress:
+        if self.enabled and self.console.is_terminal:
+            from rich import progress as rp
+
+            self.bar = rp.Progress(
+                rp.TextColumn("sweep"), rp.BarColumn(), rp.MofNCompleteColumn(),
+                rp.TextColumn("runs"), rp.TextColumn("[red]{task.fields[falls]} falls"),
+                rp.TextColumn("{task.fields[errors]}"), rp.TimeElapsedColumn(),
+                rp.TextColumn("ETA"), rp.TimeRemainingColumn(),
+                console=self.console,
+            )  # fmt: skip
+            self.bar.start()
+            self.task = self.bar.add_task(
+                "sweep", total=self.total, completed=self.count, falls=self.falls,
+                errors=self._errors_text(),
+            )  # fmt: skip
+        elif self.enabled and self.count:
+            self.note(f"sweep: resuming, {self.count} of {self.total} runs done")
+        return self
+
+    def _errors_text(self) -> str:
+        return f"{self.errors} errors" if self.errors else ""
+
+    def advance(self, row: Row) -> None:
+        self.count += 1
+        self.falls += bool(row["fell"])
+        self.errors += row["error"] is not None
+        if self.bar is not None:
+            self.bar.update(self.task, advance=1, falls=self.falls, errors=self._errors_text())
+            return
+        now = time.perf_counter()
+        if self.enabled and (now - self.last_line > 30.0 or self.count == self.total):
+            self.last_line = now
+            self.note(self.line(now))
+
+    def line(self, now: float) -> str:
+        rate = (self.count - self.first) / max(now - self.start, 1e-9)
+        left = self.total - self.count
+        eta = f", ETA {_duration(left / rate)}" if rate > 0 and left else ""
+        return f"sweep: {self.count}/{self.total} runs, {self.falls} falls{eta}"
+
+    def note(self, text: str) -> None:
+        if self.enabled:
+            if self.bar is not None:
+                self.bar.console.print(text)
+            else:
+                print(text, file=sys.stderr, flush=True)
+
+    def __exit__(self, *_: Any) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+OnRow = Callable[[Row], None]
