@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -78,13 +79,37 @@ def test_video_when_rendering_is_available(tmp_path) -> None:
     except Exception as err:  # no offscreen OpenGL here
         pytest.skip(f"offscreen rendering unavailable: {err}")
     out = tmp_path / "video"
-    result = CliRunner().invoke(app, ["stand", "--duration", "0.4", "--out", str(out)])
+    runner = CliRunner()
+    result = runner.invoke(app, ["stand", "--duration", "0.4", "--out", str(out)])
     assert result.exit_code == 0, result.output
-    gif = out / "walk.gif"
-    assert gif.stat().st_size > 10_000
+    video = Path(json.loads((out / "summary.json").read_text())["video"])
+    assert video.parent == out and video.suffix in (".mp4", ".gif")
+    assert video.stat().st_size > 5_000
+    gif_out = tmp_path / "gif"
+    args = ["stand", "--duration", "0.4", "--video-format", "gif", "--no-report"]
+    result = runner.invoke(app, [*args, "--out", str(gif_out)])
+    assert result.exit_code == 0, result.output
     from PIL import Image
 
-    assert Image.open(gif).n_frames >= 8
+    assert Image.open(gif_out / "walk.gif").n_frames >= 8
+
+
+def test_an_unknown_opengl_backend_gives_a_note_and_no_video(tmp_path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "gl"
+    proc = subprocess.run(
+        [sys.executable, "-m", "zmpwalk", "stand", "--duration", "0.3", "--no-report",
+         "--out", str(out)],
+        capture_output=True, text=True, check=False, env={**os.environ, "MUJOCO_GL": "foo"},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    notes = [line for line in proc.stdout.splitlines() if "no video" in line]
+    assert len(notes) == 1 and "MUJOCO_GL" in notes[0], proc.stdout
+    assert (out / "sim.csv").exists() and not list(out.glob("walk.*[fg4]"))
 
 
 @pytest.mark.parametrize(

@@ -117,6 +117,7 @@ def _draw(results: ResultSet) -> None:
 @cli_settings.dance_option
 @cli_settings.robot_option("bundled")
 @cli_settings.report_option
+@cli_settings.video_format_option
 @cli_settings.out_option("out/walk")
 def walk(
     values: Values,
@@ -129,6 +130,7 @@ def walk(
     dance: bool,
     robot_name: str,
     report: bool,
+    video_format: str,
     out_dir: str,
 ) -> None:
     """Plan, resolve and walk in MuJoCo with the stabilizer (trajectory, joints, sim.csv, summary, walk.png, video)."""
@@ -137,7 +139,7 @@ def walk(
     source = cli_settings.walk_source(values, footsteps, standing, velocity, commands, duration)
     cfg = cli_settings.pattern_config(values, controller, robot.description)
     run_settings = cli_settings.run_settings(values, cfg, dance, values["multibody_correction"])
-    _simulate("walk", source, run_settings, robot, out_dir, report)
+    _simulate("walk", source, run_settings, robot, out_dir, report, video_format)
 
 
 _STAND_PATTERN = tuple(o for o in cli_settings.PATTERN if o.name != "step_height")
@@ -156,9 +158,16 @@ _STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
 @cli_settings.dance_option
 @cli_settings.robot_option("bundled")
 @cli_settings.report_option
+@cli_settings.video_format_option
 @cli_settings.out_option("out/stand")
 def stand(
-    values: Values, duration: float, dance: bool, robot_name: str, report: bool, out_dir: str
+    values: Values,
+    duration: float,
+    dance: bool,
+    robot_name: str,
+    report: bool,
+    video_format: str,
+    out_dir: str,
 ) -> None:
     """Balance in place in MuJoCo; optional pushes (push recovery) and arm rhythm (--dance)."""
     from zmpwalk.exceptions import InvalidParameter
@@ -170,11 +179,17 @@ def stand(
     footstep_plan = standing_plan(values["step_width"], duration)
     cfg = cli_settings.pattern_config(values, "preview", robot.description)
     settings = cli_settings.run_settings(values, cfg, dance)
-    _simulate("stand", footstep_plan, settings, robot, out_dir, report)
+    _simulate("stand", footstep_plan, settings, robot, out_dir, report, video_format)
 
 
 def _simulate(
-    command: str, footstep_plan: Any, settings: Any, robot: Any, out_dir: str, report: bool
+    command: str,
+    footstep_plan: Any,
+    settings: Any,
+    robot: Any,
+    out_dir: str,
+    report: bool,
+    video_format: str,
 ) -> None:
     """Run the closed loop, then write and publish every result file."""
     from zmpwalk.pipeline import simulate_run
@@ -187,7 +202,7 @@ def _simulate(
         summary = run_summary(run, robot, command)
         _write_pattern_files(results, run.planned)
         write_sim_csv(results.path("sim.csv"), run.log)
-        video, note = _video(run, results, progress)
+        video, note = _video(run, results, progress, video_format)
         data = summary.to_dict()
         data.update(video=video, video_note=note)
         write_json(results.path("summary.json"), data)
@@ -202,7 +217,9 @@ def _simulate(
         results.publish(progress.wrote)
 
 
-def _video(run: Any, results: ResultSet, progress: Any) -> tuple[str | None, str | None]:
+def _video(
+    run: Any, results: ResultSet, progress: Any, video_format: str
+) -> tuple[str | None, str | None]:
     """Write the run's video; its final path and, when there is none, why."""
     if run.video_frames is None:
         why = run.video_problem or "video off"
@@ -210,7 +227,7 @@ def _video(run: Any, results: ResultSet, progress: Any) -> tuple[str | None, str
             return None, "no video (--no-video)"
         return None, f"no video: offscreen rendering unavailable ({why})"
     progress.stage("video")
-    written = run.video_frames.write(results.path("walk.gif"))
+    written = run.video_frames.write(results.path(f"walk.{video_format}"))
     if written is None:
         return None, "no video: no frames were recorded"
     return str(results.out_dir / Path(written).name), None

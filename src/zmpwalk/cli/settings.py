@@ -122,6 +122,13 @@ report_option = option(
 )  # fmt: skip
 
 
+video_format_option = option(
+    "--video-format", "video_format", group="output", type=click.Choice(["mp4", "gif"]),
+    default="mp4", show_default=True,
+    help="walk.mp4 (H.264; a GIF when no encoder is installed) or walk.gif",
+)  # fmt: skip
+
+
 def robot_option(default: str | None) -> Any:
     return option(
         "--robot", "robot_name", group="robot", type=str, default=default,

@@ -8,3 +8,7 @@ chose a backend (``MUJOCO_GL``) or imported MuJoCo before.
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+from zmpwalk.simulation.video import gl_backend_problem
+
+gl_backend_problem()  # an unknown MUJOCO_GL: MuJoCo imports without rendering; the run says why
