@@ -87,7 +87,9 @@ class Distribution:
         )
 
     def representative(self) -> Any:
-        """A value inside the range (the first value, the interval's low end, the mean)."""
+        """A value inside the range (the first value, the interval's middle, the mean)."""
+        if self.kind == "uniform":
+            return 0.5 * (self.args[0] + self.args[1])
         return self.args[0]
 
     def to_data(self) -> dict[str, list[Any]]:

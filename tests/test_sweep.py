@@ -1,0 +1,321 @@
+"""Sweeps: real MuJoCo runs, a real local Ray, real files and a real interrupted process."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+
+from zmpwalk.footsteps import SoleShape, standing
+from zmpwalk.pattern import PatternConfig, generate_pattern
+from zmpwalk.robots import RobotModel
+from zmpwalk.simulation.closed_loop import simulate
+from zmpwalk.simulation.mujoco_model import SimulationConfig, build_mujoco
+from zmpwalk.sweep import SpecError, parse_spec, run_sweep
+from zmpwalk.sweep.model import vary_model, worker_models
+from zmpwalk.sweep.parameters import ModelVariation
+from zmpwalk.sweep.spec import run_seed
+
+SPEC = {
+    "run": "stand",
+    "options": {"duration": 1.0, "mass_noise": 0.05},
+    "runs": 3,
+    "seed": 11,
+    "vary": {"mass_scale": {"values": [0.95, 1.05]}, "friction": {"uniform": [0.6, 1.0]}},
+}
+"""6 runs: a grid of 2 masses, 3 sampled frictions each, per-body mass noise"""
+
+
+def _write(tmp: Path, data: dict, name: str = "spec.yaml") -> Path:
+    path = tmp / name
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    return sorted(rows, key=lambda r: int(r["run"]))
+
+
+def _without_wall_time(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def serial_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("serial")
+    run_sweep(_write(out.parent, SPEC, "serial.yaml"), out, workers=1, progress=False)
+    return out
+
+
+def test_six_runs_six_rows_with_their_seeds_and_values(serial_sweep: Path) -> None:
+    rows = _rows(serial_sweep / "results.csv")
+    assert [int(r["run"]) for r in rows] == list(range(6))
+    # each run's seed is the spec seed's SeedSequence child of the run's index
+    for r in rows:
+        child = np.random.SeedSequence(11, spawn_key=(int(r["run"]),))
+        assert int(r["seed"]) == int(child.generate_state(1, np.uint64)[0])
+    assert [float(r["mass_scale"]) for r in rows] == [0.95] * 3 + [1.05] * 3
+    frictions = [float(r["friction"]) for r in rows]
+    assert all(0.6 <= f <= 1.0 for f in frictions) and len(set(frictions)) == 6
+    for r in rows:
+        assert r["fell"] == "False" and r["error"] == "" and r["recovery_steps"] == "0"
+        assert 0.0 < float(r["zmp_rms"]) <= float(r["zmp_max"])
+        assert float(r["wall_time"]) > 0.0
+    summary = yaml.safe_load((serial_sweep / "summary.json").read_text())
+    assert summary["finished"] == 6 and summary["falls"] == 0
+    assert {b["value"] for b in summary["parameters"]["mass_scale"]["bins"]} == {0.95, 1.05}
+    assert (serial_sweep / "sweep_friction.png").stat().st_size > 10_000
+    assert (serial_sweep / "sweep_mass_scale.png").stat().st_size > 10_000
+
+
+def test_two_ray_workers_give_the_same_rows_bit_for_bit(serial_sweep: Path, tmp_path: Path) -> None:
+    result = run_sweep(_write(tmp_path, SPEC), tmp_path / "ray", workers=2, progress=False)
+    assert result.engine == "ray" and result.ran == 6
+    assert _without_wall_time(_rows(tmp_path / "ray" / "results.csv")) == _without_wall_time(
+        _rows(serial_sweep / "results.csv")
+    )
+
+
+def test_rerun_after_a_partial_results_file_runs_only_the_missing(
+    serial_sweep: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "partial"
+    out.mkdir()
+    (out / "sweep.json").write_bytes((serial_sweep / "sweep.json").read_bytes())
+    lines = (serial_sweep / "results.csv").read_text().splitlines(keepends=True)
+    # header, runs in the file's order 0..1, then half a line (killed mid-write)
+    (out / "results.csv").write_text("".join(lines[:3]) + lines[3][:17])
+    result = run_sweep(_write(tmp_path, SPEC), out, workers=1, progress=False)
+    assert result.ran == 4 and result.total == 6
+    assert _without_wall_time(_rows(out / "results.csv")) == _without_wall_time(
+        _rows(serial_sweep / "results.csv")
+    )
+    again = run_sweep(_write(tmp_path, SPEC), out, workers=1, progress=False, figures=False)
+    assert again.ran == 0 and len(_rows(out / "results.csv")) == 6
+
+
+def test_rerun_after_a_killed_process_completes_the_sweep(tmp_path: Path) -> None:
+    spec = {
+        **SPEC,
+        "options": {"duration": 2.0},
+        "runs": 4,
+        "vary": {"k_c": {"values": [4.0, 6.0]}},
+    }
+    path = _write(tmp_path, spec)
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "zmpwalk.sweep", str(path), "--out", str(out), "--workers", "1"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            results = out / "results.csv"
+            if results.exists() and results.read_text().count("\n") >= 3:  # header + 2 runs
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    before = len(_rows(out / "results.csv"))
+    assert 2 <= before < 8
+    result = run_sweep(path, out, workers=1, progress=False, figures=False)
+    assert result.ran == 8 - before
+    rows = _rows(out / "results.csv")
+    assert [int(r["run"]) for r in rows] == list(range(8))
+    assert [float(r["k_c"]) for r in rows] == [4.0] * 4 + [6.0] * 4
+
+
+def test_a_changed_spec_in_the_same_folder_is_refused(serial_sweep: Path, tmp_path: Path) -> None:
+    before = (serial_sweep / "results.csv").read_bytes()
+    with pytest.raises(SpecError) as err:
+        run_sweep(_write(tmp_path, {**SPEC, "seed": 12}), serial_sweep, workers=1, progress=False)
+    assert err.value.field == "out" and "another spec" in err.value.message
+    assert (serial_sweep / "results.csv").read_bytes() == before
+
+
+def test_the_digest_ignores_layout_but_not_the_order_of_vary() -> None:
+    a = parse_spec(SPEC)
+    text = """# the same spec, laid out otherwise
+seed: 11
+vary:
+  mass_scale:
+    values: [0.95, 1.05]
+  friction: {uniform: [0.6, 1]}   # 1, not 1.0
+runs: 3
+options: {mass_noise: 0.05, duration: 1}
+run: stand
+"""
+    b = parse_spec(yaml.safe_load(text))
+    reordered = {**SPEC, "vary": dict(reversed(list(SPEC["vary"].items())))}
+    assert a.digest == b.digest
+    assert parse_spec(reordered).digest != a.digest
+
+
+BAD = [
+    (
+        {"vary": {"frction": {"uniform": [0.5, 1]}}},
+        "vary.frction",
+        "unknown parameter of stand; known: step_width",
+    ),
+    ({"vary": {"friction": {"gauss": [1, 0.1]}}}, "vary.friction", "unknown distribution 'gauss'"),
+    ({"vary": {"k_c": {"values": []}}}, "vary.k_c.values", "an empty list"),
+    (
+        {"vary": {"friction": {"uniform": [1.0, 0.5]}}},
+        "vary.friction.uniform",
+        "lo must be < hi, got lo 1, hi 0.5",
+    ),
+    (
+        {"vary": {"friction": {"uniform": [0.0, 0.5]}}},
+        "vary.friction",
+        "uniform lo 0: must be > 0, got 0",
+    ),
+    (
+        {"vary": {"friction": {"normal": [0.5, 0.2]}}},
+        "vary.friction",
+        "normal mean - 3 sd -0.1: must be > 0",
+    ),
+    ({"vary": {"friction": {"normal": [0.5, 0]}}}, "vary.friction.normal", "sd must be > 0"),
+    (
+        {"vary": {"push_direction": {"uniform": [0, 1]}}},
+        "vary.push_direction.uniform",
+        "vary it with values or choice",
+    ),
+    (
+        {"vary": {"mass_scale": {"values": [1.0, 3.0]}}},
+        "vary.mass_scale",
+        "values value 3: must be in [0.5, 2], got 3",
+    ),
+    (
+        {"vary": {"push_impulse": {"uniform": [0, 30]}}},
+        "push_time",
+        "give one per push: 1 push, 0 given",
+    ),
+    (
+        {
+            "options": {
+                "duration": 1.0,
+                "push_time": 2.0,
+                "push_impulse": 5.0,
+                "push_direction": "y",
+            }
+        },
+        "options.push_time",
+        "past the end of the run",
+    ),
+    (
+        {"options": {"k_c": -1}},
+        "options.k_c",
+        "for input-to-state stability (z_c = 0.68 m), got -1",
+    ),
+    ({"runs": 0}, "runs", "must be in [1,"),
+    ({"repeat": 2}, "repeat", "unknown key"),
+    ({"vary": {"robot": {"values": ["bundled"]}}}, "vary.robot", "one per sweep"),
+]
+
+
+@pytest.mark.parametrize(("change", "key", "words"), BAD)
+def test_a_bad_spec_is_one_error_naming_its_key_and_nothing_runs(
+    tmp_path: Path, change: dict, key: str, words: str
+) -> None:
+    spec = {"run": "stand", "options": {"duration": 1.0}, "runs": 2, **change}
+    out = tmp_path / "out"
+    with pytest.raises(SpecError) as err:
+        run_sweep(_write(tmp_path, spec), out, workers=1, progress=False)
+    assert err.value.field == key
+    assert words in err.value.message
+    assert not out.exists()
+
+
+def test_the_command_prints_one_line_and_exits_2(tmp_path: Path) -> None:
+    spec = _write(tmp_path, {"run": "stand", "vary": {"friction": {"uniform": [1.0, 0.5]}}})
+    done = subprocess.run(
+        [sys.executable, "-m", "zmpwalk.sweep", str(spec), "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert lines == ["error: vary.friction.uniform: empty range: lo must be < hi, got lo 1, hi 0.5"]
+    assert not (tmp_path / "o").exists()
+
+
+def test_physics_set_on_a_copy_equal_the_builders_model(bundled: RobotModel) -> None:
+    cfg = SimulationConfig(friction=0.7, contact_timeconst=0.01, kp=2.0e4, kd=300.0)
+    nominal = build_mujoco(bundled)
+    before = copy.copy(nominal.model)
+    got = vary_model(nominal, cfg, ModelVariation(), np.random.default_rng(0)).model
+    ref = build_mujoco(bundled, cfg).model
+    arrays = [a for a in dir(ref) if isinstance(getattr(ref, a, None), np.ndarray)]
+    assert len(arrays) > 100
+    for name in arrays:
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name), err_msg=name)
+        np.testing.assert_array_equal(
+            getattr(nominal.model, name), getattr(before, name), err_msg=name
+        )
+
+
+def test_other_soles_use_a_model_compiled_with_them(bundled: RobotModel) -> None:
+    sole = SoleShape(length=0.25, width=0.14)
+    desc = bundled.description
+    other = dataclasses.replace(
+        desc, soles={s: dataclasses.replace(v, shape=sole) for s, v in desc.soles.items()}
+    )
+    ref = build_mujoco(RobotModel(other)).model
+    got = worker_models("bundled").nominal(SimulationConfig(friction=0.5), sole).model
+    for name in ("geom_size", "geom_rbound", "geom_aabb", "bvh_aabb", "geom_friction"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name), err_msg=name)
+
+
+def test_the_simulated_robot_weighs_what_its_mass_scale_says(bundled: RobotModel) -> None:
+    plan = standing(0.2, 1.0)
+    desc = bundled.description
+    pattern = generate_pattern(
+        plan, PatternConfig(com_height=desc.com_height, sole=desc.soles["left"].shape)
+    )
+    nominal = build_mujoco(bundled)
+    weights = {}
+    for scale in (1.0, 1.2):
+        mj = vary_model(
+            nominal, SimulationConfig(), ModelVariation(mass_scale=scale), np.random.default_rng(0)
+        )
+        assert mj.model.body_subtreemass[0] == pytest.approx(scale * nominal.model.body_mass.sum())
+        log = simulate(pattern, bundled, mj=mj)
+        assert not log.fell
+        weights[scale] = float(np.mean(log.normal_force[-60:].sum(axis=1)))
+    g = 9.81
+    # the F/T sensors see the ground force less the feet below them (nominal feet: 2 %)
+    assert weights[1.0] == pytest.approx(nominal.model.body_mass.sum() * g, rel=0.03)
+    assert weights[1.2] / weights[1.0] == pytest.approx(1.2, rel=0.01)
+
+
+def test_mass_noise_changes_each_body_within_3_sd(bundled: RobotModel) -> None:
+    nominal = build_mujoco(bundled)
+    mj = vary_model(
+        nominal, SimulationConfig(), ModelVariation(mass_noise=0.1, inertia_noise=0.1),
+        np.random.default_rng(run_seed(1, 0)),
+    )  # fmt: skip
+    m = mj.model
+    moving = nominal.model.body_mass > 0
+    ratio = m.body_mass[moving] / nominal.model.body_mass[moving]
+    assert np.all(np.abs(ratio - 1) <= 0.3 + 1e-12) and np.std(ratio) > 0.02
+    assert m.body_subtreemass[0] == pytest.approx(m.body_mass.sum())
+    inertia = m.body_inertia[moving] / nominal.model.body_inertia[moving]
+    assert np.allclose(inertia, inertia[:, :1])  # one factor per body keeps the inertia valid
+    assert not np.allclose(inertia[:, 0], ratio)
+    data = mujoco.MjData(m)
+    mujoco.mj_forward(m, data)
+    assert np.all(np.isfinite(data.qacc))
