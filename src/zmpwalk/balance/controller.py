@@ -20,8 +20,10 @@ import pinocchio as pin
 from zmpwalk.balance.estimation import FootSensor, KinematicEstimator, ZmpEstimator
 from zmpwalk.balance.foot_damping import FootDamping, FootDampingGains
 from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains
+from zmpwalk.balance.state_estimation import CoMKalman, EstimatorConfig, OrientationFilter
+from zmpwalk.balance.targets import Anchor, CoMFeedback, PatternTargets, TargetSource, TickTargets
 from zmpwalk.config import Config, param
-from zmpwalk.kinematics.joint_trajectory import base_limb_sides, initial_configuration, targets_at
+from zmpwalk.kinematics.joint_trajectory import initial_configuration
 from zmpwalk.kinematics.whole_body import (
     HandTarget,
     KinematicResolver,
@@ -41,6 +43,8 @@ class Measurement:
     imu_rotation: np.ndarray  # IMU orientation in world (3, 3)
     forces: np.ndarray  # ankle F/T forces, rows left, right, each in its sensor frame [N], (2, 3)
     torques: np.ndarray  # ankle F/T moments about the sensor origins, same frames [N m], (2, 3)
+    gyro: np.ndarray | None = None  # IMU angular rate in the IMU frame [rad/s], (3,)
+    accelerometer: np.ndarray | None = None  # IMU specific force in the IMU frame [m/s^2], (3,)
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,8 @@ class ControllerConfig(Config):
     """the stance ankle's CoP loop (with the stabilizer only; damping 0: off)"""
     resolver: ResolverConfig = field(default_factory=ResolverConfig)
     arm_motion: ArmMotion | None = None
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    """orientation complementary filter and CoM Kalman filter"""
     zmp_filter: float = param(
         0.02, "time constant of the first-order low-pass on the measured ZMP (0: none)", "s",
         ge=0.0, cli=False,
@@ -102,59 +108,70 @@ class ControllerOutput:
     zmp_measured: np.ndarray  # world (x, y) [m], NaN when no foot is loaded
     com_command: np.ndarray  # commanded CoM velocity (x, y) in world [m/s]
     normal_force: np.ndarray  # ground normal force on the left and right foot [N], (2,)
+    com_velocity_estimate: np.ndarray  # estimated CoM velocity (x, y), world [m/s]
+    reference: TickTargets  # the tick's reference (CoM, ZMP, phase) and next targets
 
 
 class BalanceController:
-    """Runs a walking pattern on a robot, closing the loop on the measured ZMP and CoM."""
+    """Runs a walking pattern (or any :class:`TargetSource`) on a robot, closing the loop on
+    the measured ZMP and the estimated CoM.
+
+    ``measurement_delay`` [s] is the known age of every measurement: the estimate is
+    predicted across it (:meth:`CoMKalman.predict`) and the ZMP feedback compares the
+    measured ZMP with the reference of the tick it was measured at.
+    """
 
     def __init__(
         self,
         robot: RobotModel,
-        pattern: WalkingPattern,
+        pattern: WalkingPattern | TargetSource,
         sensors: dict[str, FootSensor],
         config: ControllerConfig | None = None,
+        measurement_delay: float = 0.0,
     ) -> None:
         self.robot = robot
-        self.pattern = pattern
+        source: TargetSource = (
+            PatternTargets(pattern) if isinstance(pattern, WalkingPattern) else pattern
+        )
+        self.source = source
         self.config = config or ControllerConfig()
-        self.z_c = pattern.config.com_height
-        self.stabilizer = CoMZmpStabilizer(self.config.gains, self.z_c, pattern.config.gravity)
+        self.dt = dt = source.dt
+        self.z_c = source.com_height
+        self.stabilizer = CoMZmpStabilizer(self.config.gains, self.z_c, source.gravity)
         self.resolver = KinematicResolver(robot, self.config.resolver)
-        g = 1.0 / pattern.dt
+        g = 1.0 / dt
         self.step_resolver = KinematicResolver(
             robot,
             replace(self.config.resolver, gain_com=g, gain_body=g, gain_sole=g, gain_hand=g),
         )
         self.estimator = KinematicEstimator(robot)
-        self.zmp_estimator = ZmpEstimator(sensors, pattern.config.gravity)
-        self.sides = base_limb_sides(pattern.phase)
-        # the stance sole's planned position at each sample (the estimate's anchor)
-        self._stance = np.array(
-            [
-                [*(pattern.left_foot[k] if side == "left" else pattern.right_foot[k])[:2], 0.0]
-                for k, side in enumerate(self.sides)
-            ]
+        self.zmp_estimator = ZmpEstimator(sensors, source.gravity)
+        est = self.config.estimator
+        self.orientation = OrientationFilter(est.orientation_crossover, dt)
+        self.com_filter = (
+            CoMKalman(dt, self.z_c, source.gravity, est.kinematic_noise, est.force_noise)
+            if est.com_filter
+            else None
         )
-        self.q_ref = initial_configuration(
-            self.resolver, targets_at(pattern, 0, self.sides[0], self.z_c)
-        )
-        # every sample's targets at rest, built once (the tick only adjusts them)
-        self._targets = [
-            targets_at(pattern, k, self.sides[k], self.z_c).at_rest()
-            for k in range(pattern.t.shape[0])
-        ]
+        self.delay = round(measurement_delay / dt)
+        self.q_ref = initial_configuration(self.resolver, source.initial())
         self.zmp_filtered: np.ndarray | None = None
         self._zero3 = np.zeros(3)
-        self.foot_damping = FootDamping(self.config.foot_damping, pattern.dt)
+        self.foot_damping = FootDamping(self.config.foot_damping, dt)
         tau = self.config.zmp_filter
-        self._alpha = 1.0 if tau <= 0 else pattern.dt / (tau + pattern.dt)
+        self._alpha = 1.0 if tau <= 0 else dt / (tau + dt)
+        # per tick: the anchor and the reference (for a delayed measurement's tick)
+        self._anchors: dict[int, Anchor] = {}
+        self._refs: dict[int, TickTargets] = {}
 
     def update(self, k: int, meas: Measurement) -> ControllerOutput:
-        """Tick at pattern sample ``k``; advances ``q_ref`` by one pattern period."""
-        pat = self.pattern
-        k = min(k, pat.t.shape[0] - 1)
-        side = self.sides[k]
-        est = self.estimator.estimate(meas.joints, meas.imu_rotation, side, self._stance[k])
+        """Tick ``k``; advances ``q_ref`` by one period. ``meas`` was taken ``delay`` ticks ago."""
+        dt = self.dt
+        j = max(0, k - self.delay)  # the tick the measurement belongs to
+        self._anchors[k] = self.source.anchor(k)
+        anchor = self._anchors.get(j, self._anchors[k])
+        R_imu = self.orientation.update(meas.imu_rotation, meas.gyro)
+        est = self.estimator.estimate(meas.joints, R_imu, anchor.support, anchor.stance_sole)
         zmp = self.zmp_estimator.measure(
             meas.forces, meas.torques, est.sole_positions, est.sole_rotations
         )
@@ -163,35 +180,49 @@ class BalanceController:
                 self.zmp_filtered = zmp.zmp.copy()
             else:
                 self.zmp_filtered += self._alpha * (zmp.zmp - self.zmp_filtered)
-        # Task targets at the end of this tick (sample k+1), reached by one step of
+        # CoM state at tick j, then predicted to tick k through the commanded ZMPs
+        if self.com_filter is not None:
+            x = self.com_filter.update(est.com, zmp.zmp)
+            if self.delay:
+                x = self.com_filter.predict(
+                    x, [self._refs[i].zmp for i in range(j, k) if i in self._refs]
+                )
+            com_xy, com_v = x[0], x[1]
+        else:
+            com_xy, com_v = est.com[:2], np.zeros(2)
+        ref = self.source.step(k, CoMFeedback(com_xy, com_v))
+        self._refs[k] = ref
+        for old in (k - self.delay - 2,):
+            self._refs.pop(old, None)
+            self._anchors.pop(old, None)
+        ref_j = self._refs.get(j, ref)
+        # Task targets at the end of this tick (tick k+1), reached by one step of
         # length dt: the commanded task velocities are (x_d(k+1) - x(k)) / dt (the
         # resolver's feedback gains are 1/dt, feed-forward zero). This keeps the
         # reference robot on the plan without drift and without lag.
-        nxt = self._targets[min(k + 1, pat.t.shape[0] - 1)]
+        nxt = ref.next
         hands = {}
         if self.config.arm_motion is not None:
             hands = {
                 name: HandTarget(h.position_in_body)
                 for name, h in self.config.arm_motion.targets(
-                    meas.t + pat.dt, self.resolver.nominal_hands
+                    meas.t + (self.delay + 1) * dt, self.resolver.nominal_hands
                 ).items()
             }
         stabilize = self.config.stabilizer and self.zmp_filtered is not None
         soles = nxt.soles
         if stabilize and self.config.foot_damping.enabled:
-            phase = str(pat.phase[k])
+            phase = ref_j.phase
             self.foot_damping.update(
                 phase if phase in ("left", "right") else None,
-                pat.zmp_ref[k], zmp.cop, zmp.normal_force, est.sole_rotations,
+                ref_j.zmp_ref, zmp.cop, zmp.normal_force, est.sole_rotations,
             )  # fmt: skip
             soles = self.foot_damping.tilt_soles(soles)
         if stabilize and self.zmp_filtered is not None:
-            u = self.stabilizer.update(
-                pat.com[k, :2], pat.com_vel[k, :2], pat.zmp[k], est.com[:2], self.zmp_filtered
-            )
+            u = self.stabilizer.update(ref.com, ref.com_vel, ref_j.zmp, com_xy, self.zmp_filtered)
             com_velocity = np.array([u[0], u[1], 0.0])
         else:
-            u = pat.com_vel[k, :2]
+            u = ref.com_vel
             com_velocity = self._zero3
         tgt = WholeBodyTargets(
             com=nxt.com,
@@ -199,17 +230,19 @@ class BalanceController:
             body_rotation=nxt.body_rotation,
             body_angular_velocity=nxt.body_angular_velocity,
             soles=soles,
-            support=side,
+            support=self._anchors[k].support,
             hands=hands,
             horizontal_com_feedback=not stabilize,
         )
         w = self.step_resolver.compute(self.q_ref, tgt)
-        self.q_ref = pin.integrate(self.robot.model, self.q_ref, w.v * pat.dt)
+        self.q_ref = pin.integrate(self.robot.model, self.q_ref, w.v * dt)
         return ControllerOutput(
             joint_targets=self.q_ref[7:].copy(),
             joint_velocities=w.v[6:].copy(),
-            com_estimate=est.com,
+            com_estimate=np.array([com_xy[0], com_xy[1], est.com[2]]),
             zmp_measured=zmp.zmp,
             com_command=np.asarray(u, dtype=float),
             normal_force=zmp.normal_force,
+            com_velocity_estimate=np.asarray(com_v, dtype=float),
+            reference=ref,
         )

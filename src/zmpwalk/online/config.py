@@ -94,3 +94,42 @@ class FixedPlanConfig(Config):
         1.0, "weight on the capture point (DCM) distance to the last ZMP target", "1/m^2", ge=0.0
     )
     zmp_margin: float = param(1e-3, "ZMP safety margin inside the sole edges", "m", ge=0.0)
+
+
+@dataclass(frozen=True)
+class RecoveryConfig(Config):
+    """How the online walker reacts to a measured CoM state: replanning and recovery steps.
+
+    The walker compares the estimated divergent component of motion (capture point,
+    Pratt 2006; Koolen 2012) xi = c + c'/omega with its plan's at every replan. Above
+    ``feedback_threshold`` it replans from the estimate. Standing, a capture point within
+    ``capture_margin`` of the support polygon's edge (or outside it) starts recovery
+    steps; walking, a capture-point error above ``step_threshold`` does, and cuts the
+    current single support short. Recovery steps last ``single_support`` +
+    ``double_support``; standing, they end when a step lands beside the other foot,
+    walking after ``steps`` steps without a new trigger.
+    """
+
+    stepping: bool = param(
+        True, "take recovery steps when the capture point leaves the support polygon "
+        "(off: the ankle strategy alone)",
+    )  # fmt: skip
+    feedback_threshold: float = param(
+        0.02, "capture-point error above which the walker replans from the estimate", "m",
+        ge=0.0, cli=False,
+    )  # fmt: skip
+    capture_margin: float = param(
+        0.03, "standing: a step starts when the capture point comes this close to the "
+        "support polygon's edge", "m", cli=False,
+    )  # fmt: skip
+    step_threshold: float = param(
+        0.05, "walking: capture-point error that starts recovery steps", "m", gt=0.0, cli=False
+    )
+    single_support: float = param(0.3, "single support of a recovery step", "s", gt=0.0, cli=False)
+    double_support: float = param(
+        0.1, "double support of a recovery step (and before the first one)", "s", gt=0.0,
+        cli=False,
+    )  # fmt: skip
+    steps: int = param(
+        2, "walking: recovery steps after the last trigger", "", ge=1, integer=True, cli=False
+    )

@@ -22,9 +22,10 @@ import numpy as np
 from zmpwalk.constants import Side
 from zmpwalk.exceptions import InvalidParameter, check_finite
 from zmpwalk.footsteps.footstep import Footstep, SoleShape, StepLimits, StepTiming
-from zmpwalk.online.config import QpMpcConfig, _check_period_multiple
+from zmpwalk.online.config import QpMpcConfig, RecoveryConfig, _check_period_multiple
 from zmpwalk.online.qp import Prediction, QpResult, QpWeights, WalkingQp, ds, ss
 from zmpwalk.planar import wrap_angle
+from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
 
 MID = ((0, 0.5), (1, 0.5))
 E0 = ((0, 1.0),)
@@ -71,6 +72,17 @@ class WalkerTick(NamedTuple):
     """whether the QP was solved at the start of this tick"""
 
 
+class RecoveryStep(NamedTuple):
+    """A recovery step: when it was decided [s], its side, and where it landed (world)."""
+
+    t_trigger: float
+    t_land: float
+    side: str
+    x: float
+    y: float
+    yaw: float
+
+
 class Landing(NamedTuple):
     """A footstep as it landed: time [s], side, sole centre (x, y) and yaw in world."""
 
@@ -99,6 +111,8 @@ class OnlineWalker:
 
     ``start`` is the initial heading frame (x, y, yaw) in world: the feet stand side
     by side about it, ``config.step_width`` apart, the CoM above their midpoint.
+    ``recovery`` (None: the walker ignores estimates passed to :meth:`observe`) sets
+    when it replans from an estimated state and when it takes recovery steps.
     """
 
     def __init__(
@@ -108,8 +122,10 @@ class OnlineWalker:
         sole: SoleShape | None = None,
         limits: StepLimits | None = None,
         start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        recovery: RecoveryConfig | None = None,
     ) -> None:
         self.config = cfg = config or QpMpcConfig()
+        self.recovery = recovery
         self.timing = timing or StepTiming()
         self.sole = sole or SoleShape()
         self.limits = limits or StepLimits()
@@ -124,6 +140,25 @@ class OnlineWalker:
         self._n_first = _check_period_multiple(
             "first_transfer", cfg.first_transfer, "sampling_period", T
         )
+        self._nominal = (self._n_ds, self._n_ss)
+        self._rec = self._nominal
+        if recovery is not None:
+            self._rec = (
+                _check_period_multiple("double_support", recovery.double_support, "T", T),
+                _check_period_multiple("single_support", recovery.single_support, "T", T),
+            )
+        self.omega = math.sqrt(cfg.gravity / cfg.com_height)
+        self._estimate: CoMState | None = None
+        self._recovering = 0  # recovery steps left (0: none)
+        self._t_trigger = 0.0
+        self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
+        self._z_t0 = 0
+        self.recovery_steps: list[RecoveryStep] = []
+        """every recovery step that landed, in order"""
+        self.triggers: list[tuple[float, str]] = []
+        """(time [s], 'standing' or 'walking') of each recovery trigger"""
+        self.n_feedback = 0
+        """replans that started from the estimate"""
         self.step_period = self.timing.single_support + self.timing.double_support
         self.prediction = Prediction(
             T,
@@ -280,15 +315,108 @@ class OnlineWalker:
         if state.acceleration is not None:
             self._x[2] = np.asarray(state.acceleration, dtype=float)[:2]
 
+    # --------------------------------------------------------------- feedback
+    def observe(self, estimate: CoMState) -> None:
+        """The estimated CoM state of this tick (position, velocity); used with ``recovery``."""
+        self._estimate = estimate
+
+    def capture_point(self, state: CoMState | None = None) -> np.ndarray:
+        """Capture point xi = c + c'/omega of ``state`` (default: the plan's) in world [m], (2,)."""
+        if state is None:
+            return self._x[0] + self._x[1] / self.omega
+        return (
+            np.asarray(state.position, float)[:2]
+            + np.asarray(state.velocity, float)[:2] / self.omega
+        )
+
+    def support_polygon(self) -> np.ndarray:
+        """The current support polygon in world (m, 2) [m] (both feet in double support)."""
+        f = self._feet
+        lf = np.array([f["left"].x, f["left"].y, 0.0, f["left"].yaw])
+        rf = np.array([f["right"].x, f["right"].y, 0.0, f["right"].yaw])
+        return support_polygon(lf, rf, self.phase, self.sole)
+
+    @property
+    def recovering(self) -> bool:
+        """Whether the walker is taking recovery steps."""
+        return self._recovering > 0
+
+    def _standing_trigger(self) -> None:
+        """Standing: start recovery steps when the estimated capture point nears the edge."""
+        rc = self.recovery
+        assert rc is not None and self._estimate is not None
+        if not rc.stepping or self._mode not in ("standing", "stopping"):
+            return
+        xi = self.capture_point(self._estimate)
+        poly = self.support_polygon()
+        if signed_distance_inside(xi, poly) >= rc.capture_margin:
+            return
+        self.set_state(self._estimate)
+        self.n_feedback += 1
+        mid = 0.5 * (self._feet["left"].position_in_world + self._feet["right"].position_in_world)
+        c, s = math.cos(self._theta), math.sin(self._theta)
+        d = xi - mid
+        lateral = -s * d[0] + c * d[1]
+        lead: Side = "left" if lateral >= 0.0 else "right"
+        self._begin_recovery("standing")
+        self._start_walking(lead, self._rec[0])
+
+    def _feedback(self) -> None:
+        """At a replan: restart from the estimate when its capture point strays from the plan's."""
+        rc = self.recovery
+        assert rc is not None and self._estimate is not None
+        err = float(np.linalg.norm(self.capture_point(self._estimate) - self.capture_point()))
+        if err <= rc.feedback_threshold:
+            return
+        self.set_state(self._estimate)
+        self.n_feedback += 1
+        if rc.stepping and self._mode == "walking" and err > rc.step_threshold:
+            self._begin_recovery("walking")
+            if self._kind == "ss" and self._pl is not None:
+                # land sooner: at most the recovery single support from lift-off, and at
+                # least one sample from now (a whole number of samples)
+                e = self._pk // self._s
+                left = max(1, min(self._pl // self._s - e, self._rec[1] - e))
+                if self._pk + left * self._s < self._pl:
+                    self._pl = self._pk + left * self._s
+                    self._retime_lift()
+
+    def _begin_recovery(self, why: str) -> None:
+        assert self.recovery is not None
+        if not self._recovering:
+            self._t_trigger = self.t
+        self.triggers.append((self.t, why))
+        self._recovering = self.recovery.steps
+        self._n_ds, self._n_ss = self._rec
+
+    def _end_recovery(self) -> None:
+        self._recovering = 0
+        self._n_ds, self._n_ss = self._nominal
+
+    def _retime_lift(self) -> None:
+        """The swing height from its state now to touch-down (0, at rest) at the new landing."""
+        dt = self.config.dt
+        z, vz = float(self._swing_pose[2]), float(self._swing_vel[2])
+        assert self._pl is not None
+        D = (self._pl - self._pk) * dt
+        self._z_coef = _quintic(np.array([z]), np.array([vz]), np.zeros(1), np.zeros(1), D)
+        self._z_t0 = self._pk
+
     # ------------------------------------------------------------------- tick
     def update(self, measured: CoMState | None = None) -> WalkerTick:
         """Advance one control tick dt; replan first when the tick starts an MPC sample."""
         if measured is not None:
             self.set_state(measured)
+        if self._estimate is not None and self.recovery is not None:
+            self._standing_trigger()
         replanned = False
         if self._pk % self._s == 0:
+            if self._estimate is not None and self.recovery is not None:
+                self._feedback()
             self._replan()
             replanned = True
+        self.tick_start_state = self._x.copy()
+        """the CoM state [c, c', c''] (3, 2) this tick started from (after any reset)"""
         self._x = self._A @ self._x + self._B * self._u
         self._k += 1
         self._pk += 1
@@ -338,6 +466,15 @@ class OnlineWalker:
             self._other, self._stance = old_stance, new
             self._feet[new.side] = new
             self.landings.append(Landing(self.t, new.side, new.x, new.y, new.yaw))
+            if self._recovering:
+                self.recovery_steps.append(
+                    RecoveryStep(self._t_trigger, self.t, new.side, new.x, new.y, new.yaw)
+                )
+                if self._command != (0.0, 0.0, 0.0):
+                    self._recovering -= 1
+                    if not self._recovering:
+                        self._end_recovery()
+            self._z_coef = None
             self._landed_since = True
             self._target = None
             self._kind = "ds"
@@ -357,6 +494,8 @@ class OnlineWalker:
         else:  # end of the final transfer
             self._mode = "standing"
             self._pk, self._pl = 0, None
+            if self._recovering:
+                self._end_recovery()
 
     def _side_by_side(self, stance: Footstep, new: Footstep) -> bool:
         c, s = math.cos(stance.yaw), math.sin(stance.yaw)
@@ -370,15 +509,17 @@ class OnlineWalker:
             and abs(wrap_angle(new.yaw - stance.yaw)) <= 0.01
         )
 
-    def _start_walking(self) -> None:
+    def _start_walking(self, lead: Side | None = None, transfer: int | None = None) -> None:
+        """Start walking: ``lead`` swings first after a transfer of ``transfer`` samples."""
         _, vy, wz = self._command
-        lead: Side = "left" if (vy > 0.0 or (vy == 0.0 and wz > 0.0)) else "right"
+        if lead is None:
+            lead = "left" if (vy > 0.0 or (vy == 0.0 and wz > 0.0)) else "right"
         other: Side = "right" if lead == "left" else "left"
         self._other, self._stance = self._feet[lead], self._feet[other]
         self._mode = "walking"
         self._kind = "ds"
         self._from_mid = True
-        self._pk, self._pl = 0, self._n_first * self._s
+        self._pk, self._pl = 0, (self._n_first if transfer is None else transfer) * self._s
 
     # ------------------------------------------------------------------ replan
     def _horizon(self) -> tuple[list[tuple[object, ...]], int, list[int]]:
@@ -394,15 +535,16 @@ class OnlineWalker:
             out += [ds(0, 1, MID, MID, 0.0, 0.0)] * (N - len(out))
             return out[:N], 2, []
         K = 2
+        n_now = (self._pl // self._s) if self._pl is not None else 0
         if self._kind == "ds":
             start = MID if self._from_mid else E0
-            nt = self._n_first if self._from_mid else nd
+            nt = n_now
             for i in range(e, nt):
                 if len(out) < N:
                     out.append(ds(0, 1, start, E1, i / nt, (i + 1) / nt))
             remaining_ss = ns
         else:
-            remaining_ss = ns - e
+            remaining_ss = n_now - e
             if remaining_ss == 1:
                 K = 3  # the landing is one sample away: keep it where it is (if planned)
         land: list[int] = []
@@ -423,6 +565,8 @@ class OnlineWalker:
         cfg = self.config
         if self._mode == "standing" and self._command != (0.0, 0.0, 0.0):
             self._start_walking()
+            if self._recovering:  # a command after standing recovery: nominal steps
+                self._end_recovery()
         intervals, K, land = self._horizon()
         n_prints = 2 + len(land)
         K = min(K, n_prints)
@@ -458,7 +602,7 @@ class OnlineWalker:
             v_ref = np.stack([c * vx - s * vy, s * vx + c * vy], axis=1)
         else:
             v_ref = np.zeros((vt.shape[0], 2))
-        Ts = self.step_period
+        Ts = (self._n_ss + self._n_ds) * T
         nominal = np.empty((M, 2))
         if M:
             sp = side[K:]
@@ -536,12 +680,20 @@ class OnlineWalker:
         pw = np.array([1.0, tau, t2, t2 * tau, t2 * t2, t2 * t2 * tau])
         dw = np.array([0.0, 1.0, 2.0 * tau, 3.0 * t2, 4.0 * t2 * tau, 5.0 * t2 * t2])
         p, v = pw @ c, dw @ c
-        # lift profile h(s) = 64 s^3 (1 - s)^3 (swing_foot.lift_profile), s = time / t_ss
-        t_ss = self.timing.single_support
-        sg = min(1.0, self._pk * dt / t_ss)
-        r = 1.0 - sg
-        H = self.config.step_height
-        z = H * 64.0 * sg**3 * r**3
-        vz = H * 192.0 * sg * sg * r * r * (1.0 - 2.0 * sg) / t_ss
+        if self._z_coef is not None:  # retimed swing: quintic to touch-down
+            tz = (self._pk - self._z_t0) * dt
+            tz2 = tz * tz
+            zw = np.array([1.0, tz, tz2, tz2 * tz, tz2 * tz2, tz2 * tz2 * tz])
+            zd = np.array([0.0, 1.0, 2.0 * tz, 3.0 * tz2, 4.0 * tz2 * tz, 5.0 * tz2 * tz2])
+            z = max(0.0, float(zw @ self._z_coef[:, 0]))
+            vz = float(zd @ self._z_coef[:, 0])
+        else:
+            # lift profile h(s) = 64 s^3 (1 - s)^3 (swing_foot.lift_profile), s = time / t_ss
+            t_ss = (self._pl or self._n_ss * self._s) * dt
+            sg = min(1.0, self._pk * dt / t_ss)
+            r = 1.0 - sg
+            H = self.config.step_height
+            z = H * 64.0 * sg**3 * r**3
+            vz = H * 192.0 * sg * sg * r * r * (1.0 - 2.0 * sg) / t_ss
         self._swing_pose = np.array([p[0], p[1], z, p[2]])
         self._swing_vel = np.array([v[0], v[1], vz, v[2]])

@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from zmpwalk.balance.controller import BalanceController, ControllerConfig, Measurement
 from zmpwalk.balance.estimation import FootSensor
+from zmpwalk.balance.targets import PatternTargets, TargetSource
 from zmpwalk.constants import CONTACT_FORCE, SIDES
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.pattern import WalkingPattern
@@ -26,8 +27,9 @@ from zmpwalk.reference.support_polygon import signed_distance_inside, support_po
 from zmpwalk.robots.model import RobotModel
 from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
 from zmpwalk.simulation.mujoco_model import MujocoRobot, SimulationConfig, build_mujoco
+from zmpwalk.simulation.sensors import SensorConfig, SensorModel
 
-__all__ = ["Push", "SimulationLog", "simulate"]
+__all__ = ["Push", "SimulationLog", "simulate", "simulate_source"]
 
 
 def contact_cop(mj: MujocoRobot, data: mujoco.MjData) -> tuple[np.ndarray, float]:
@@ -57,15 +59,19 @@ def foot_sensors(mj: MujocoRobot) -> dict[str, FootSensor]:
 
 
 def read_measurement(mj: MujocoRobot, data: mujoco.MjData) -> Measurement:
+    """The exact readings of encoders, IMU (orientation, gyro, accelerometer) and F/T sensors."""
     sd = data.sensordata
     q = sd[mj.imu_quat_sensor : mj.imu_quat_sensor + 4]  # w, x, y, z
     R = pin.Quaternion(q[0], q[1], q[2], q[3]).toRotationMatrix()
+    acc = int(mj.model.sensor("imu_acc").adr[0])
     return Measurement(
         t=float(data.time),
         joints=data.qpos[mj.qpos_of_joint].copy(),
         imu_rotation=R,
         forces=np.array([sd[mj.force_sensor[s] : mj.force_sensor[s] + 3] for s in SIDES]),
         torques=np.array([sd[mj.torque_sensor[s] : mj.torque_sensor[s] + 3] for s in SIDES]),
+        gyro=sd[mj.imu_gyro_sensor : mj.imu_gyro_sensor + 3].copy(),
+        accelerometer=sd[acc : acc + 3].copy(),
     )
 
 
@@ -78,18 +84,43 @@ def simulate(
     mj: MujocoRobot | None = None,
     on_tick: Callable[[int, int], None] | None = None,
     frame_callback: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
+    sensors: SensorConfig | None = None,
 ) -> SimulationLog:
     """Run ``pattern`` on ``robot`` in MuJoCo; stop early when the robot falls."""
+    return simulate_source(
+        PatternTargets(pattern), robot, controller_config, sim_config, pushes, mj, on_tick,
+        frame_callback, sensors,
+    )  # fmt: skip
+
+
+def simulate_source(
+    source: TargetSource,
+    robot: RobotModel,
+    controller_config: ControllerConfig | None = None,
+    sim_config: SimulationConfig | None = None,
+    pushes: tuple[Push, ...] = (),
+    mj: MujocoRobot | None = None,
+    on_tick: Callable[[int, int], None] | None = None,
+    frame_callback: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
+    sensors: SensorConfig | None = None,
+) -> SimulationLog:
+    """Run the targets of ``source`` (a pattern, or the online walker tick by tick) on
+    ``robot`` in MuJoCo through ``sensors``; stop early when the robot falls."""
     sim_cfg = sim_config or SimulationConfig()
-    check_pushes(pushes, float(pattern.t[-1]))
+    sensor_cfg = sensors or SensorConfig()
+    check_pushes(pushes, float(source.t[-1]))
     mj = mj or build_mujoco(robot, sim_cfg)
     m = mj.model
-    n_sub = round(pattern.dt / m.opt.timestep)
-    if n_sub < 1 or abs(n_sub * m.opt.timestep - pattern.dt) > 1e-9:
+    dt = source.dt
+    n_sub = round(dt / m.opt.timestep)
+    if n_sub < 1 or abs(n_sub * m.opt.timestep - dt) > 1e-9:
         raise InvalidParameter(
-            "dt", f"must be a multiple of the physics step {m.opt.timestep:g} s, got {pattern.dt:g}"
+            "dt", f"must be a multiple of the physics step {m.opt.timestep:g} s, got {dt:g}"
         )
-    controller = BalanceController(robot, pattern, foot_sensors(mj), controller_config)
+    sensor_model = SensorModel(sensor_cfg, dt)
+    controller = BalanceController(
+        robot, source, foot_sensors(mj), controller_config, sensor_cfg.latency
+    )
     data = mujoco.MjData(m)
     q0 = controller.q_ref
     data.qpos[:3] = q0[:3]
@@ -98,10 +129,11 @@ def simulate(
     data.ctrl[mj.actuator_of_joint] = mj.servo_control(q0[7:], np.zeros(q0.shape[0] - 7))
     mujoco.mj_forward(m, data)
     acts = mj.actuator_of_joint
-    K = pattern.t.shape[0]
+    K = source.t.shape[0]
     rec = {name: np.full((K, dim), np.nan) for name, dim in (
         ("base_position", 3), ("base_quaternion", 4), ("com_true", 3), ("com_estimate", 3),
         ("zmp_measured", 2), ("cop_contact", 2), ("normal_force", 2), ("foot_tilt", 2),
+        ("com_ref", 2), ("zmp_ref", 2), ("com_vel_true", 2), ("com_vel_estimate", 2),
     )}  # fmt: skip
     margin = np.full(K, np.nan)
     base_z0 = float(data.qpos[2])
@@ -112,7 +144,7 @@ def simulate(
     render_time = 0.0
     k_end = K
     for k in range(K):
-        meas = read_measurement(mj, data)
+        meas = sensor_model.read(read_measurement(mj, data))
         q_prev = controller.q_ref[7:].copy()
         out = controller.update(k, meas)
         t = float(data.time)
@@ -128,6 +160,11 @@ def simulate(
         rec["zmp_measured"][k] = out.zmp_measured
         rec["cop_contact"][k] = contact_cop(mj, data)[0]
         rec["normal_force"][k] = out.normal_force
+        rec["com_ref"][k] = out.reference.com
+        rec["zmp_ref"][k] = out.reference.zmp_ref
+        mujoco.mj_subtreeVel(m, data)
+        rec["com_vel_true"][k] = data.subtree_linvel[0, :2]
+        rec["com_vel_estimate"][k] = out.com_velocity_estimate
         for j, s in enumerate(SIDES):
             zaxis = data.site_xmat[mj.sole_site[s]].reshape(3, 3)[:, 2]
             rec["foot_tilt"][k, j] = math.acos(max(-1.0, min(1.0, float(zaxis[2]))))
@@ -141,7 +178,7 @@ def simulate(
         if loaded and np.all(np.isfinite(out.zmp_measured)):
             # the support polygon of the feet actually in contact (loaded)
             phase = loaded[0] if len(loaded) == 1 else "double"
-            poly = support_polygon(feet["left"], feet["right"], phase, pattern.config.sole)
+            poly = support_polygon(feet["left"], feet["right"], phase, source.sole)
             margin[k] = signed_distance_inside(out.zmp_measured, poly)
         if frame_callback is not None:
             r0 = time.perf_counter()
@@ -158,21 +195,22 @@ def simulate(
         # from the previous tick's rate to this one's (no torque steps from kd q'_d).
         q_next, v_next = out.joint_targets, out.joint_velocities
         for i in range(1, n_sub + 1):
-            q_d, qd_d = _hermite(q_prev, v_prev, q_next, v_next, pattern.dt, i / n_sub)
+            q_d, qd_d = _hermite(q_prev, v_prev, q_next, v_next, dt, i / n_sub)
             data.ctrl[acts] = mj.kp * q_d + mj.kd * qd_d
             mujoco.mj_step(m, data)
         v_prev = v_next
     wall = time.perf_counter() - start - render_time  # rendering is not the closed loop
     sl = slice(0, k_end)
+    com_ref = rec.pop("com_ref")
     return SimulationLog(
-        t=pattern.t[sl],
-        com_ref=np.column_stack([pattern.com[sl, :2], np.full(k_end, pattern.config.com_height)]),
-        zmp_ref=pattern.zmp_ref[sl],
+        t=source.t[sl],
+        com_ref=np.column_stack([com_ref[sl], np.full(k_end, source.com_height)]),
         inside_margin=margin[sl],
         fell=fell,
         fall_time=fall_time,
         wall_time=wall,
         pushes=tuple(pushes),
+        sensors=sensor_cfg,
         **{name: arr[sl] for name, arr in rec.items()},
     )
 

@@ -6,6 +6,7 @@ Reading or plotting results needs these types but not MuJoCo.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -78,6 +79,12 @@ class SimulationLog:
     wall_time: float
     """seconds of controller and physics (rendering excluded)"""
     pushes: tuple[Push, ...] = field(default_factory=tuple)
+    com_vel_true: np.ndarray | None = None
+    """MuJoCo's CoM velocity (x, y) [m/s], (K, 2)"""
+    com_vel_estimate: np.ndarray | None = None
+    """the controller's CoM velocity estimate (x, y) [m/s], (K, 2); zero without the filter"""
+    sensors: Any = None
+    """the :class:`~zmpwalk.simulation.sensors.SensorConfig` the run read its sensors through"""
 
     @property
     def real_time_factor(self) -> float:
