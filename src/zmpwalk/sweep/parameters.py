@@ -13,6 +13,7 @@ on the simulated robot (:class:`ModelVariation`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -22,7 +23,7 @@ from zmpwalk.cli import settings as cli_settings
 from zmpwalk.cli.options import FieldOption, Values
 from zmpwalk.config import Config, Param, default_of, field_param, param
 from zmpwalk.exceptions import InvalidParameter
-from zmpwalk.footsteps import FootstepPlan, SoleShape
+from zmpwalk.footsteps import FootstepPlan, SoleShape, StepLimits
 from zmpwalk.footsteps import standing as standing_plan
 from zmpwalk.pattern import CONTROLLERS
 from zmpwalk.pipeline import RunSettings
@@ -144,8 +145,9 @@ _PLAIN = {
 }
 
 
+@functools.cache
 def parameters(run: str) -> dict[str, Parameter]:
-    """Every name a spec of ``run`` may set, in the help's order."""
+    """Every name a spec of ``run`` may set, in the help's order (do not change the dict)."""
     out: dict[str, Parameter] = {}
     for o in OPTIONS[run]:
         if o.dest not in _NOT_IN_SWEEPS:
@@ -177,6 +179,22 @@ def _default(o: FieldOption) -> Any:
         return None
 
 
+@functools.cache
+def _option_defaults(run: str) -> tuple[tuple[str, Any], ...]:
+    return tuple((o.dest, _default(o)) for o in OPTIONS[run])
+
+
+def _defaults(run: str) -> dict[str, Any]:
+    """The command line's defaults of ``run``'s options, by destination name."""
+    return dict(_option_defaults(run))
+
+
+@functools.lru_cache(maxsize=1024)
+def _validate_plan(plan: FootstepPlan, limits: StepLimits, sole: SoleShape) -> None:
+    """Check a plan once (a sweep's runs share few plans)."""
+    plan.validate(limits, sole)
+
+
 @dataclass(frozen=True)
 class BuiltRun:
     """What one run needs: its footsteps, its settings, the simulated robot's variation."""
@@ -195,7 +213,7 @@ def build_run(run: str, values: Mapping[str, Any], robot: RobotDescription) -> B
     :class:`InvalidParameter` naming the config field.
     """
     table = parameters(run)
-    opts = Values({o.dest: _default(o) for o in OPTIONS[run]})
+    opts = Values(_defaults(run))
     opts["video"] = False
     plain: dict[str, Any] = {}
     model: dict[str, Any] = {}
@@ -226,7 +244,7 @@ def build_run(run: str, values: Mapping[str, Any], robot: RobotDescription) -> B
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
     settings = cli_settings.run_settings(opts, cfg, command.dance, multibody)
-    plan.validate(cfg.limits, cfg.sole)
+    _validate_plan(plan, cfg.limits, cfg.sole)
     check_pushes(settings.pushes, plan.duration)
     _check_period(cfg.dt, settings.simulation.timestep)
     return BuiltRun(plan, settings, variation, command.robot)

@@ -144,6 +144,8 @@ def _ray_rows(
         if address is not None:
             ray.init(address=address, **quiet)
         else:
+            # Ray runs its workers at nice 15 by default: a sweep's runs are the work here
+            os.environ.setdefault("RAY_worker_niceness", "0")
             ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
         started = True
     inflight: dict[Any, RunSpec] = {}
