@@ -143,7 +143,7 @@ def test_reusing_an_output_folder_replaces_the_earlier_run(tmp_path) -> None:
 def test_ctrl_c_mid_run_leaves_no_result(tmp_path) -> None:
     out = tmp_path / "walk"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "zmpwalk", "walk", "--steps", "10", "--no-video", "--out", str(out)],
+        [sys.executable, "-m", "zmpwalk", "walk", "--steps", "30", "--no-video", "--out", str(out)],
         stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
     )  # fmt: skip
     assert proc.stderr is not None
@@ -151,7 +151,7 @@ def test_ctrl_c_mid_run_leaves_no_result(tmp_path) -> None:
     for line in proc.stderr:
         if "simulation" in line or time.monotonic() > deadline:
             break
-    time.sleep(0.5)
+    time.sleep(1.0)  # well inside the closed loop (30 steps: ~3 s at ~10x real time)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
