@@ -212,7 +212,7 @@ def _simulate(
             from zmpwalk.results.report import write_report
 
             progress.stage("report")
-            write_report(results.staging)
+            write_report(results.staging, name=results.out_dir.name)
         report_simulation(data)
         results.publish(progress.wrote)
 

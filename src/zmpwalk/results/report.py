@@ -304,15 +304,15 @@ def _media(run_dir: Path) -> dict[str, str]:
     return media
 
 
-def report_html(run_dir: str | Path, fps: float = 25.0) -> str:
-    """The text of report.html for the run in ``run_dir``."""
+def report_html(run_dir: str | Path, fps: float = 25.0, name: str | None = None) -> str:
+    """The text of report.html for the run in ``run_dir`` (``name``: its title, the folder's)."""
     from zmpwalk.viewer.recording import RecordedRun
 
     run_dir = Path(run_dir)
     run = RecordedRun(run_dir)
     series, figs = _plots(run)
     media = _media(run_dir)
-    title_text = f"zmpwalk {run.summary.get('command', 'plan')}: {run_dir.name}"
+    title_text = f"zmpwalk {run.summary.get('command', 'plan')}: {name or run_dir.name}"
     data = {
         "title": title_text,
         "series": series,
@@ -377,11 +377,11 @@ double-click to reset, click to seek.</p></div></section>
 """
 
 
-def write_report(run_dir: str | Path, fps: float = 25.0) -> Path:
+def write_report(run_dir: str | Path, fps: float = 25.0, name: str | None = None) -> Path:
     """Write ``run_dir/report.html`` (see the module's docstring) and return its path."""
     from zmpwalk.results.files import _atomic_write
 
     out = Path(run_dir) / "report.html"
-    text = report_html(run_dir, fps=fps)
+    text = report_html(run_dir, fps=fps, name=name)
     _atomic_write(out, lambda fh: fh.write(text))
     return out
