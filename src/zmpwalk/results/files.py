@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 
-def _atomic_write(path: Path, write: Any) -> None:
+def atomic_write(path: Path, write: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -50,7 +50,7 @@ def write_csv(
                 num[k] + ("," + ",".join(str(col[k]) for col in extras) if extras else "") + "\n"
             )
 
-    _atomic_write(path, write)
+    atomic_write(path, write)
 
 
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
@@ -86,4 +86,4 @@ def _jsonable(value: Any) -> Any:
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write ``data`` as indented JSON (numpy values converted)."""
-    _atomic_write(path, lambda fh: json.dump(_jsonable(data), fh, indent=2))
+    atomic_write(path, lambda fh: json.dump(_jsonable(data), fh, indent=2))

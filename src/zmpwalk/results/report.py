@@ -379,9 +379,9 @@ double-click to reset, click to seek.</p></div></section>
 
 def write_report(run_dir: str | Path, fps: float = 25.0, name: str | None = None) -> Path:
     """Write ``run_dir/report.html`` (see the module's docstring) and return its path."""
-    from zmpwalk.results.files import _atomic_write
+    from zmpwalk.results.files import atomic_write
 
     out = Path(run_dir) / "report.html"
     text = report_html(run_dir, fps=fps, name=name)
-    _atomic_write(out, lambda fh: fh.write(text))
+    atomic_write(out, lambda fh: fh.write(text))
     return out
