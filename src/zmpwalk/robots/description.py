@@ -7,10 +7,17 @@ Schema (see ``robots/bundled/humanoid.yaml``)::
                                  # "example-robot-data:<path under robots/>"
     base_frame: pelvis           # body frame of the kinematic resolution (root link)
     imu_frame: imu               # optional
-    com_height: 0.68             # default walking CoM height [m]
+    package_dirs: [../meshes]    # optional: folders holding the URDF's package:// packages
+    com_height: 0.68             # optional: default walking CoM height [m]
     soles:
       left:  {frame: l_sole, length: 0.22, width: 0.12, ankle_ft_frame: l_ankle_ft}
-      right: {frame: r_sole, length: 0.22, width: 0.12, ankle_ft_frame: r_ankle_ft}
+      # or a frame zmpwalk creates (named right_sole) on a link of the URDF:
+      right: {parent: r_foot, offset: [0.02, 0, -0.05], rpy: [0, 0, 0],
+              length: 0.22, width: 0.12, ankle_ft_frame: r_foot}
+    step_width: 0.2              # optional: lateral distance of the sole centres [m]
+    step_length: 0.2             # optional: default step length [m]
+    max_step_length: 0.3         # optional: largest step the legs reach at com_height [m]
+    servo: {kp: 30000, kd: 400}  # optional: MuJoCo joint servo gains [N m/rad], [N m s/rad]
     limbs:                       # each an independent chain from the body
       - {name: left_leg, end_frame: l_sole, task: pose, joints: [...]}
       - {name: left_arm, end_frame: l_hand, task: position, joints: [...]}
@@ -18,10 +25,17 @@ Schema (see ``robots/bundled/humanoid.yaml``)::
 
 Both legs must be limbs with a ``pose`` task ending at their sole frames.
 Joints of no limb are held at the nominal posture.
+
+Settings marked optional are derived from the robot when absent
+(:mod:`zmpwalk.robots.derive`; :attr:`RobotDescription.derived` names them):
+the CoM height of the nominal posture, the sole distance of the nominal posture,
+the step the legs reach at that CoM height, servo gains scaled with mass and leg
+length, and without ``nominal_posture`` a bent-knee posture inside the joint limits.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -55,11 +69,19 @@ class Limb:
 
 @dataclass(frozen=True)
 class Sole:
-    """A rectangular sole centred on ``frame`` (x forward, z up out of the ground)."""
+    """A rectangular sole centred on ``frame`` (x forward, z up out of the ground).
+
+    With ``parent``, the frame is not in the URDF: zmpwalk creates ``frame``
+    (``<side>_sole``) on link ``parent`` at ``offset`` [m] and ``rpy`` [rad]
+    (roll, pitch, yaw; fixed axes x, y, z as in URDF) in that link's frame.
+    """
 
     frame: str
     shape: SoleShape
     ankle_ft_frame: str | None = None
+    parent: str | None = None
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -75,6 +97,20 @@ class RobotDescription:
     nominal_posture: dict[str, float] = field(default_factory=dict)
     imu_frame: str | None = None
     source: Path | None = None
+    package_dirs: tuple[Path, ...] = ()
+    """folders searched first for the URDF's ``package://`` packages"""
+    step_width: float = 0.2
+    """lateral distance between the sole centres of a walk [m]"""
+    step_length: float = 0.2
+    """default step length of a walk [m]"""
+    max_step_length: float = 0.4
+    """largest step length the legs reach at ``com_height`` [m] (the plan's limit)"""
+    servo_kp: float = 3.0e4
+    """MuJoCo joint servo stiffness [N m/rad]"""
+    servo_kd: float = 400.0
+    """MuJoCo joint servo damping [N m s/rad]"""
+    derived: frozenset[str] = frozenset()
+    """the settings not in the file, derived from the robot (:mod:`zmpwalk.robots.derive`)"""
 
     def limb(self, name: str) -> Limb:
         for limb in self.limbs:
@@ -111,6 +147,10 @@ def example_robot_data_dir() -> Path:
     if not path.is_dir():
         raise RobotDescriptionError(f"urdf: example-robot-data is installed but {path} is missing")
     return path
+
+
+SETTINGS = ("com_height", "step_width", "step_length", "max_step_length", "servo_kp", "servo_kd")
+"""the per-robot settings a description may give and zmpwalk otherwise derives"""
 
 
 def _resolve_urdf(value: str, base: Path) -> Path:
@@ -156,14 +196,10 @@ def load_description(path: str | Path) -> RobotDescription:
     if not urdf.is_file():
         raise RobotDescriptionError(f"{where}.urdf: {urdf} does not exist")
     soles_data = _require(data, "soles", dict, where)
-    soles = {}
-    for side in ("left", "right"):
-        s = _require(soles_data, side, dict, f"{where}.soles")
-        w = f"{where}.soles.{side}"
-        shape = SoleShape(_require(s, "length", float, w), _require(s, "width", float, w))
-        if shape.length <= 0 or shape.width <= 0:
-            raise RobotDescriptionError(f"{w}: length and width must be > 0")
-        soles[side] = Sole(_require(s, "frame", str, w), shape, s.get("ankle_ft_frame"))
+    soles = {
+        side: _sole(_require(soles_data, side, dict, f"{where}.soles"), side, where)
+        for side in ("left", "right")
+    }
     limbs = []
     for i, item in enumerate(_require(data, "limbs", list, where)):
         w = f"{where}.limbs[{i}]"
@@ -184,15 +220,102 @@ def load_description(path: str | Path) -> RobotDescription:
     posture = data.get("nominal_posture") or {}
     if not isinstance(posture, dict):
         raise RobotDescriptionError(f"{where}.nominal_posture: expected a mapping joint: angle")
+    for k, v in posture.items():
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise RobotDescriptionError(
+                f"{where}.nominal_posture.{k}: expected an angle [rad], got {v!r}"
+            )
+    dirs = data.get("package_dirs") or []
+    if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
+        raise RobotDescriptionError(f"{where}.package_dirs: expected a list of folders")
+    given = _settings(data, where)
     desc = RobotDescription(
         name=_require(data, "name", str, where),
         urdf=urdf.resolve(),
         base_frame=_require(data, "base_frame", str, where),
-        com_height=_require(data, "com_height", float, where),
+        com_height=given.get("com_height", math.nan),
         soles=soles,
         limbs=tuple(limbs),
         nominal_posture={str(k): float(v) for k, v in posture.items()},
         imu_frame=data.get("imu_frame"),
         source=p.resolve(),
+        package_dirs=tuple(_resolve_urdf(d, p.parent).resolve() for d in dirs),
+        **{k: v for k, v in given.items() if k != "com_height"},  # type: ignore[arg-type]
     )
+    missing = [k for k in SETTINGS if k not in given]
+    if not posture:
+        missing.append("nominal_posture")
+    if missing:
+        from zmpwalk.robots.derive import derive_missing
+
+        desc = derive_missing(desc, tuple(missing))
     return desc
+
+
+def _sole(s: dict[str, Any], side: str, where: str) -> Sole:
+    """One side of ``soles``: a URDF frame, or a parent link with an offset."""
+    w = f"{where}.soles.{side}"
+    shape = SoleShape(_require(s, "length", float, w), _require(s, "width", float, w))
+    if not (0 < shape.length < 1.0 and 0 < shape.width < 1.0):
+        raise RobotDescriptionError(f"{w}: length and width must be in (0, 1) m")
+    ft = s.get("ankle_ft_frame")
+    if ft is not None and not isinstance(ft, str):
+        raise RobotDescriptionError(f"{w}.ankle_ft_frame: expected a frame name, got {ft!r}")
+    if "parent" in s:
+        if "frame" in s:
+            raise RobotDescriptionError(f"{w}: give either frame or parent (with offset), not both")
+        parent = _require(s, "parent", str, w)
+        offset = _vector3(s.get("offset", [0.0, 0.0, 0.0]), f"{w}.offset", 1.0)
+        rpy = _vector3(s.get("rpy", [0.0, 0.0, 0.0]), f"{w}.rpy", 2 * math.pi)
+        return Sole(f"{side}_sole", shape, ft or parent, parent, offset, rpy)
+    if "frame" not in s:
+        raise RobotDescriptionError(f"{w}: missing key 'frame' (or 'parent' with 'offset')")
+    return Sole(_require(s, "frame", str, w), shape, ft)
+
+
+def _vector3(value: Any, where: str, bound: float) -> tuple[float, float, float]:
+    ok = isinstance(value, list) and len(value) == 3
+    ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
+    if not ok:
+        raise RobotDescriptionError(f"{where}: expected three numbers [x, y, z], got {value!r}")
+    if not all(math.isfinite(x) and abs(x) <= bound for x in value):
+        raise RobotDescriptionError(f"{where}: each value must be finite and within +-{bound:g}")
+    return (float(value[0]), float(value[1]), float(value[2]))
+
+
+_BOUNDS = {
+    "com_height": (0.1, 3.0),
+    "step_width": (0.02, 1.5),
+    "step_length": (0.0, 1.5),
+    "max_step_length": (0.01, 1.5),
+    "servo_kp": (1.0, 1e7),
+    "servo_kd": (0.0, 1e6),
+}
+
+
+def _settings(data: dict[str, Any], where: str) -> dict[str, float]:
+    """The per-robot settings the file gives, checked against their bounds."""
+    out: dict[str, float] = {}
+    for key in ("com_height", "step_width", "step_length", "max_step_length"):
+        if key in data:
+            out[key] = _require(data, key, float, where)
+    servo = data.get("servo")
+    if servo is not None:
+        if not isinstance(servo, dict):
+            raise RobotDescriptionError(f"{where}.servo: expected a mapping {{kp: ..., kd: ...}}")
+        for key in ("kp", "kd"):
+            if key in servo:
+                out[f"servo_{key}"] = _require(servo, key, float, f"{where}.servo")
+    for key, value in out.items():
+        lo, hi = _BOUNDS[key]
+        field_name = f"servo.{key[6:]}" if key.startswith("servo_") else key
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise RobotDescriptionError(
+                f"{where}.{field_name}: must be in [{lo:g}, {hi:g}], got {value:g}"
+            )
+    if out.get("step_length", 0.0) > out.get("max_step_length", math.inf):
+        raise RobotDescriptionError(
+            f"{where}.step_length: must be <= max_step_length = {out['max_step_length']:g} m, "
+            f"got {out['step_length']:g}"
+        )
+    return out

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from zmpwalk.exceptions import RobotDescriptionError
-from zmpwalk.robots.description import Limb, RobotDescription
+from zmpwalk.robots.description import Limb, RobotDescription, Sole
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,25 @@ def _names_hint(names: list[str], wanted: str = "", limit: int = 40) -> str:
     return hint + shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
 
 
+def sole_placement(sole: Sole) -> pin.SE3:
+    """Placement of a created sole frame in its parent link's frame."""
+    return pin.SE3(pin.rpy.rpyToMatrix(*sole.rpy), np.array(sole.offset))
+
+
+def _add_sole_frame(m: pin.Model, sole: Sole, parent_id: int, side: str) -> None:
+    """The frame ``sole.frame`` on link ``sole.parent`` (an operational frame)."""
+    if m.existFrame(sole.frame):
+        raise RobotDescriptionError(
+            f"soles.{side}: the URDF already has a frame {sole.frame!r}; give "
+            f"{{frame: {sole.frame}}} instead of parent and offset"
+        )
+    parent = m.frames[parent_id]
+    placement = parent.placement * sole_placement(sole)
+    m.addFrame(
+        pin.Frame(sole.frame, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME)
+    )
+
+
 class RobotModel:
     """Pinocchio model and data of a described robot, with limb bookkeeping."""
 
@@ -56,7 +75,6 @@ class RobotModel:
             raise RobotDescriptionError(
                 f"urdf: {description.urdf} does not parse ({str(err).strip().splitlines()[0]})"
             ) from err
-        self.data = self.model.createData()
         m = self.model
         link_frames = [f.name for f in m.frames if f.type == pin.FrameType.BODY]
         link_frames += [f.name for f in m.frames if f.type == pin.FrameType.OP_FRAME]
@@ -70,6 +88,11 @@ class RobotModel:
                     f"{_names_hint(link_frames, name)}"
                 )
             return m.getFrameId(name)
+
+        for side, sole in description.soles.items():
+            if sole.parent is not None:
+                _add_sole_frame(m, sole, frame_id(sole.parent, f"soles.{side}.parent"), side)
+        self.data = self.model.createData()
 
         self.base_frame_id = frame_id(description.base_frame, "base_frame")
         if m.frames[self.base_frame_id].parentJoint != 1:
@@ -128,7 +151,14 @@ class RobotModel:
                     f"nominal_posture: joint {name!r} is not in {description.urdf.name}; joints: "
                     f"{_names_hint(joint_names, name)}"
                 )
-            q[m.joints[m.getJointId(name)].idx_q] = value
+            iq = m.joints[m.getJointId(name)].idx_q
+            lo, hi = m.lowerPositionLimit[iq], m.upperPositionLimit[iq]
+            if not lo - 1e-9 <= value <= hi + 1e-9:
+                raise RobotDescriptionError(
+                    f"nominal_posture.{name}: {value:g} rad is outside the joint limits "
+                    f"[{lo:g}, {hi:g}] rad"
+                )
+            q[iq] = value
         self.q_nominal = q
         self.lower = m.lowerPositionLimit.copy()
         self.upper = m.upperPositionLimit.copy()

@@ -5,6 +5,11 @@ urdf: humanoid.urdf
 base_frame: pelvis          # the body frame of the kinematic resolution (root link)
 imu_frame: imu
 com_height: 0.68            # default walking CoM height above the ground (nominal posture)
+step_width: 0.2            # lateral distance between the sole centres of a walk [m]
+step_length: 0.2           # default step length [m]
+max_step_length: 0.32       # longest step the legs follow at com_height with the knees bent
+                           # >= 0.2 rad (zmpwalk.robots.derive.reach) [m]
+servo: {kp: 30000.0, kd: 400.0}  # MuJoCo joint servos [N m/rad], [N m s/rad], measured to walk
 soles:
   left:  {frame: left_sole,  length: 0.22, width: 0.12, ankle_ft_frame: left_ankle_ft}
   right: {frame: right_sole, length: 0.22, width: 0.12, ankle_ft_frame: right_ankle_ft}

@@ -5,6 +5,11 @@ urdf: example-robot-data:talos_data/robots/talos_reduced.urdf
 base_frame: base_link
 imu_frame: imu_link
 com_height: 0.875            # CoM height in the half-sitting posture
+step_width: 0.2            # lateral distance between the sole centres of a walk [m]
+step_length: 0.2           # default step length [m]
+max_step_length: 0.38       # longest step the legs follow at com_height with the knees bent
+                           # >= 0.2 rad (zmpwalk.robots.derive.reach) [m]
+servo: {kp: 30000.0, kd: 400.0}  # MuJoCo joint servos [N m/rad], [N m s/rad], measured to walk
 soles:
   left:  {frame: left_sole_link,  length: 0.20, width: 0.12, ankle_ft_frame: leg_left_6_link}
   right: {frame: right_sole_link, length: 0.20, width: 0.12, ankle_ft_frame: leg_right_6_link}
