@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from zmpwalk.constants import SIDES
-from zmpwalk.exceptions import KinematicsError
+from zmpwalk.exceptions import KinematicsError, RobotDescriptionError
 from zmpwalk.kinematics.whole_body import (
     KinematicResolver,
     ResolverConfig,
@@ -102,8 +102,12 @@ class PatternResolution:
     tolerance: float = 1e-7
     """[m] / [rad]; tight, so that every sample is the exact IK solution and the joint
     trajectory is smooth enough to differentiate twice (multibody ZMP)"""
-    reach_tolerance: float = 0.005
-    """an error above this after refinement means the legs cannot follow [m] / [rad]"""
+    reach_tolerance: float = 0.001
+    """an error above this after refinement means the legs cannot follow [m] / [rad]
+    (on the bundled robot at z_c 0.68 m a 0.35 m step straightens the knee and leaves
+    4.4 mm; walks it follows leave < 1e-6 m)"""
+    limit_tolerance: float = 1e-6
+    """a joint beyond its URDF limit by more than this [rad] refuses the pattern"""
 
 
 def targets_at(pattern: WalkingPattern, k: int, support: str, z_c: float) -> WholeBodyTargets:
@@ -159,6 +163,56 @@ def initial_configuration(
     return q
 
 
+class _LimitCheck:
+    """Joint limits and knee direction of every sample: a pattern beyond them is refused.
+
+    The legs have six joints for six task rows: no redundancy is left to steer them
+    away from a limit, so a sample past one means the pattern asks what the robot
+    cannot do. The knee (see :func:`zmpwalk.robots.derive.leg_geometry`) must keep
+    the sign of its nominal bend: through zero it would bend backwards.
+    """
+
+    def __init__(self, robot: RobotModel, tolerance: float) -> None:
+        from zmpwalk.robots.derive import leg_geometry
+
+        m = robot.model
+        self.robot = robot
+        self.lower = robot.lower[7:] - tolerance
+        self.upper = robot.upper[7:] + tolerance
+        self.tolerance = tolerance
+        self.knees: list[tuple[str, int, float]] = []
+        for side in SIDES:
+            try:
+                knee = leg_geometry(robot, side, robot.q_nominal).knee
+            except RobotDescriptionError:  # a leg without a pitch joint: no knee to watch
+                continue
+            iq = m.joints[m.getJointId(knee)].idx_q
+            bend = float(robot.q_nominal[iq])
+            if abs(bend) > 0.05:
+                self.knees.append((knee, iq, math.copysign(1.0, bend)))
+
+    def check(self, q: np.ndarray, t: float) -> None:
+        joints = q[7:]
+        if np.any(joints < self.lower) or np.any(joints > self.upper):
+            below = self.lower - joints
+            above = joints - self.upper
+            i = int(np.argmax(np.maximum(below, above)))
+            name = self.robot.joint_names[i]
+            kind, bound = ("lower", self.robot.lower[7 + i]) if below[i] > above[i] else (
+                "upper", self.robot.upper[7 + i])  # fmt: skip
+            raise KinematicsError(
+                f"joint limits: {name!r} reaches {joints[i]:.4f} rad at t = {t:.3f} s, beyond "
+                f"its {kind} limit {bound:g} rad; shorten the steps, change --com-height or "
+                "the robot's nominal_posture"
+            )
+        for name, iq, sign in self.knees:
+            if sign * q[iq] < -self.tolerance:
+                raise KinematicsError(
+                    f"joint limits: knee {name!r} straightens and bends backwards "
+                    f"({q[iq]:.4f} rad) at t = {t:.3f} s; shorten the steps or lower --com-height"
+                )
+
+
 def resolve_pattern(
     pattern: WalkingPattern,
     robot: RobotModel,
@@ -175,6 +229,8 @@ def resolve_pattern(
     q = initial_configuration(resolver, targets_at(pattern, 0, sides[0], height))
     Q = np.empty((n, robot.model.nq))
     worst = np.zeros(3)
+    limits = _LimitCheck(robot, cfg.limit_tolerance)
+    limits.check(q, 0.0)
     gains = resolver.config
     newton_dt = 1.0 / max(gains.gain_com, gains.gain_sole, gains.gain_body, 1.0)
     for k in range(n):
@@ -196,6 +252,7 @@ def resolve_pattern(
                 f"smallest singular value {w.resolution.info.sigma_min:.3g}); lower --com-height "
                 "or shorten the steps"
             )
+        limits.check(q, float(pattern.t[k]))
         Q[k] = q
         if k + 1 < n:
             q = resolver.integrate(q, w.v, dt)

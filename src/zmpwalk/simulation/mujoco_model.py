@@ -2,13 +2,17 @@
 
 :func:`build_mujoco` runs these steps on an ``MjSpec``, each a function below:
 
-1. import the URDF (``MjSpec.from_file``) without its visual geoms, with the
-   options: the ``implicitfast`` integrator at the configured step (1 ms);
+1. import the URDF without its visual geoms, ``package://`` paths resolved
+   (:mod:`zmpwalk.robots.packages`) and meshes MuJoCo cannot read converted
+   (:mod:`zmpwalk.robots.meshes`), with the options: the ``implicitfast``
+   integrator at the configured step (1 ms);
 2. a free joint on the root link (MuJoCo's URDF import would otherwise fuse the
    root into the world); robot geoms collide with the ground but not with each other;
 3. a ground plane with a checker texture (motion shows in the video) and a light;
 4. on each foot, the URDF's collision geometry replaced by a box matching the
-   description's sole, its bottom face on the sole frame;
+   description's sole, its bottom face on the sole frame (a URDF frame, or one
+   the description creates from a parent link and an offset: both are pinocchio
+   frames, placed here on the MuJoCo body of their parent joint);
 5. sites at the soles, the ankle force/torque sensor frames and the IMU;
 6. joint armature and damping, and a stiff PD servo per joint with the URDF's
    torque limit as force range;
@@ -19,7 +23,6 @@
 
 from __future__ import annotations
 
-import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -114,7 +117,7 @@ def build_mujoco(robot: RobotModel, config: SimulationConfig | None = None) -> M
     """Generate and compile the MuJoCo model of ``robot``."""
     cfg = config or SimulationConfig()
     urdf = Path(robot.description.urdf)
-    spec = _import_urdf(urdf, cfg)
+    spec = _import_urdf(urdf, cfg, robot.description.package_dirs)
     _free_base(spec, robot.description.base_frame)
     _add_floor_and_light(spec, cfg)
     frames = _robot_frames(robot, _child_links(urdf))
@@ -125,14 +128,18 @@ def build_mujoco(robot: RobotModel, config: SimulationConfig | None = None) -> M
     return _index_maps(_compile(spec, urdf), robot, frames, cfg)
 
 
-def _import_urdf(urdf: Path, cfg: SimulationConfig) -> mujoco.MjSpec:
-    """The URDF as an ``MjSpec`` (``package://`` paths resolved), with the physics options."""
+def _import_urdf(
+    urdf: Path, cfg: SimulationConfig, package_dirs: tuple[Path, ...] = ()
+) -> mujoco.MjSpec:
+    """The URDF as an ``MjSpec`` (paths resolved, meshes readable), with the physics options."""
+    from zmpwalk.robots.meshes import mujoco_urdf_text
+
     try:
-        text = urdf.read_text(encoding="utf-8")
-        if "package://" in text:
-            spec = mujoco.MjSpec.from_string(_resolve_packages(text, urdf))
-        else:
-            spec = mujoco.MjSpec.from_file(str(urdf))
+        text = mujoco_urdf_text(urdf, package_dirs).text
+    except ET.ParseError as err:
+        raise RobotDescriptionError(f"urdf: {urdf} is not valid XML ({err})") from err
+    try:
+        spec = mujoco.MjSpec.from_string(text)
     except Exception as err:  # mujoco raises ValueError with its parser message
         raise RobotDescriptionError(
             f"urdf: MuJoCo cannot import {urdf} ({_first_line(err)})"
@@ -356,20 +363,6 @@ def _wxyz(placement: pin.SE3) -> np.ndarray:
 def _first_line(err: Exception) -> str:
     text = str(err).strip()
     return text.splitlines()[0] if text else type(err).__name__
-
-
-def _resolve_packages(text: str, urdf: Path) -> str:
-    """Replace ``package://NAME/...`` by absolute paths: NAME is the nearest ancestor
-    folder of the URDF with that name (the ROS package layout)."""
-
-    def repl(match: re.Match[str]) -> str:
-        name, rest = match.group(1), match.group(2)
-        for parent in urdf.resolve().parents:
-            if parent.name == name:
-                return str(parent / rest)
-        raise RobotDescriptionError(f"urdf: no folder {name!r} above {urdf} for package://{name}")
-
-    return re.sub(r"package://([^/]+)/([^\"']+)", repl, text)
 
 
 def _child_links(urdf: Path) -> dict[str, str]:
