@@ -16,7 +16,8 @@ from zmpwalk.balance.controller import ControllerConfig
 from zmpwalk.config import Config, param
 from zmpwalk.footsteps.footstep import FootstepPlan
 from zmpwalk.memory import MemoryUse, check_memory
-from zmpwalk.online.source import OnlineWalk, online_pattern
+from zmpwalk.online.config import RecoveryConfig
+from zmpwalk.online.source import OnlineWalk, online_pattern, walker_targets
 from zmpwalk.pattern import PatternConfig, WalkingPattern, generate_pattern, n_samples
 from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
 
@@ -26,12 +27,19 @@ if TYPE_CHECKING:
     from zmpwalk.online.rollout import OnlineRollout
     from zmpwalk.robots.model import RobotModel
     from zmpwalk.simulation.mujoco_model import SimulationConfig
+    from zmpwalk.simulation.sensors import SensorConfig
 
 
 def _simulation_config() -> SimulationConfig:
     from zmpwalk.simulation.mujoco_model import SimulationConfig
 
     return SimulationConfig()
+
+
+def _sensor_config() -> SensorConfig:
+    from zmpwalk.simulation.sensors import SensorConfig
+
+    return SensorConfig()
 
 
 @dataclass(frozen=True)
@@ -42,6 +50,10 @@ class RunSettings(Config):
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     simulation: SimulationConfig = field(default_factory=_simulation_config)
     pushes: tuple[Push, ...] = ()
+    sensors: SensorConfig = field(default_factory=_sensor_config)
+    """sensor noise, latency and seed of the closed loop"""
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
+    """replanning from the estimate and recovery steps (online walks and stands)"""
     multibody_correction: bool = param(
         False, "second preview stage on the multibody ZMP error (needs a robot)"
     )
@@ -135,10 +147,66 @@ class SimulatedRun:
     """the video recorder holding the run's frames (None without video)"""
     video_problem: str | None = None
     """why there is no video, when there is none"""
+    recovery: RecoveryReport | None = None
+    """recovery steps and capture-point excursion of a run the walker drove live"""
 
     @property
     def pattern(self) -> WalkingPattern:
         return self.planned.pattern
+
+
+@dataclass(frozen=True)
+class RecoveryReport:
+    """What the live walker did about disturbances (world frame, SI units)."""
+
+    steps: tuple[tuple[float, float, str, float, float, float], ...]
+    """recovery steps: (decided at [s], landed at [s], side, x [m], y [m], yaw [rad])"""
+    triggers: tuple[tuple[float, str], ...]
+    """(time [s], 'standing' or 'walking') of every recovery trigger"""
+    n_feedback: int
+    """replans that started from the estimated state"""
+    max_capture_point_excursion: float
+    """largest distance of the estimated capture point outside the support polygon [m]
+    (0: it stayed inside)"""
+    min_capture_point_margin: float
+    """least signed distance of the estimated capture point inside the support polygon [m]"""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "recovery_steps": [
+                {"t_trigger": a, "t_land": b, "side": s, "x": x, "y": y, "yaw": yaw}
+                for a, b, s, x, y, yaw in self.steps
+            ],
+            "n_recovery_steps": len(self.steps),
+            "triggers": [{"t": t, "kind": k} for t, k in self.triggers],
+            "n_feedback_replans": self.n_feedback,
+            "max_capture_point_excursion": self.max_capture_point_excursion,
+            "min_capture_point_margin": self.min_capture_point_margin,
+        }
+
+
+def recovery_report(source: Any, n_ticks: int) -> RecoveryReport:
+    """The :class:`RecoveryReport` of a live walker source after ``n_ticks`` ticks."""
+    import numpy as np
+
+    w = source.walker
+    m = source.capture_margin[:n_ticks]
+    m = m[np.isfinite(m)]
+    least = float(m.min()) if m.size else float("nan")
+    return RecoveryReport(
+        steps=tuple(
+            (float(s.t_trigger), float(s.t_land), s.side, float(s.x), float(s.y), float(s.yaw))
+            for s in w.recovery_steps
+        ),
+        triggers=tuple((float(t), k) for t, k in w.triggers),
+        n_feedback=w.n_feedback,
+        max_capture_point_excursion=max(0.0, -least) if m.size else 0.0,
+        min_capture_point_margin=least,
+    )
+
+
+def _is_standing(plan: FootstepPlan) -> bool:
+    return len(plan.footsteps) == 2
 
 
 def simulate_run(
@@ -148,7 +216,13 @@ def simulate_run(
     on_stage: Stage = _quiet,
     on_tick: Tick = _quiet,
 ) -> SimulatedRun:
-    """Plan ``source`` on ``robot`` and run it in MuJoCo with the balance controller."""
+    """Plan ``source`` on ``robot`` and run it in MuJoCo with the balance controller.
+
+    An online walk runs live: the walker is ticked by the closed loop and replans from
+    the estimated state (``settings.recovery``). So does a stand (a plan of two
+    footprints) when ``settings.recovery.stepping`` is on: the walker stands under a
+    zero command and steps when a push calls for it.
+    """
     check_pushes(settings.pushes, _duration(source))
     dt = settings.pattern.dt
     check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, True))
@@ -163,8 +237,26 @@ def simulate_run(
         from zmpwalk.simulation.video import make_recorder
 
         recorder, why = make_recorder(mj.model, mj.base_body)
-    log = simulate(
-        planned.pattern, robot, settings.controller, settings.simulation, settings.pushes,
-        mj=mj, on_tick=on_tick, frame_callback=recorder,
-    )  # fmt: skip
-    return SimulatedRun(planned, log, settings, recorder, None if recorder else why)
+    live = None
+    if isinstance(source, OnlineWalk):
+        live = walker_targets(source, settings.pattern, settings.recovery)
+    elif _is_standing(source) and settings.recovery.stepping:
+        from zmpwalk.online.source import standing_walk
+
+        walk = standing_walk(source, settings.pattern)
+        live = walker_targets(walk, settings.pattern, settings.recovery)
+    if live is None:
+        log = simulate(
+            planned.pattern, robot, settings.controller, settings.simulation, settings.pushes,
+            mj=mj, on_tick=on_tick, frame_callback=recorder, sensors=settings.sensors,
+        )  # fmt: skip
+        report = None
+    else:
+        from zmpwalk.simulation.closed_loop import simulate_source
+
+        log = simulate_source(
+            live, robot, settings.controller, settings.simulation, settings.pushes,
+            mj=mj, on_tick=on_tick, frame_callback=recorder, sensors=settings.sensors,
+        )  # fmt: skip
+        report = recovery_report(live, log.t.shape[0])
+    return SimulatedRun(planned, log, settings, recorder, None if recorder else why, report)

@@ -119,13 +119,13 @@ class RecoveryConfig(Config):
         ge=0.0, cli=False,
     )  # fmt: skip
     capture_margin: float = param(
-        0.03, "standing: a step starts when the capture point comes this close to the "
+        0.05, "standing: a step starts when the capture point comes this close to the "
         "support polygon's edge", "m", cli=False,
     )  # fmt: skip
     step_threshold: float = param(
         0.05, "walking: capture-point error that starts recovery steps", "m", gt=0.0, cli=False
     )
-    single_support: float = param(0.3, "single support of a recovery step", "s", gt=0.0, cli=False)
+    single_support: float = param(0.2, "single support of a recovery step", "s", gt=0.0, cli=False)
     double_support: float = param(
         0.1, "double support of a recovery step (and before the first one)", "s", gt=0.0,
         cli=False,

@@ -10,13 +10,17 @@ reference is the walker's planned ZMP: the point the closed loop should track.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from zmpwalk.config import Config, param
-from zmpwalk.footsteps.footstep import StepTiming
+from zmpwalk.footsteps.footstep import FootstepPlan, StepTiming
 from zmpwalk.online.commands import CommandSchedule
-from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig
+from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig
 from zmpwalk.online.rollout import OnlineRollout, roll_out
 from zmpwalk.pattern import PatternConfig, WalkingPattern
+
+if TYPE_CHECKING:
+    from zmpwalk.online.live import WalkerTargets
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,41 @@ class OnlineWalk(Config):
     def n_samples(self, dt: float) -> int:
         """Samples of the walk at period ``dt`` [s]."""
         return round(self.duration / dt) + 1
+
+
+def _qp(walk: OnlineWalk, config: PatternConfig) -> QpMpcConfig:
+    return walk.qp.replace(
+        dt=config.dt,
+        com_height=config.com_height,
+        gravity=config.gravity,
+        step_height=config.gait.step_height,
+    )
+
+
+def walker_targets(
+    walk: OnlineWalk, config: PatternConfig, recovery: RecoveryConfig | None
+) -> WalkerTargets:
+    """The live walker of ``walk`` (the pattern's model, soles and limits) as a target source."""
+    from zmpwalk.online.live import WalkerTargets
+
+    return WalkerTargets(
+        walk.commands, walk.duration, _qp(walk, config), walk.timing, config.sole,
+        config.limits, recovery,
+    )  # fmt: skip
+
+
+def standing_walk(plan: FootstepPlan, config: PatternConfig) -> OnlineWalk:
+    """A stand (two footprints side by side) as an online walk under a zero command.
+
+    The walker's feet stand ``step_width`` apart about the origin: the plan's first two
+    footprints must be side by side about it (as :func:`zmpwalk.footsteps.standing` puts them).
+    """
+    a, b = plan.footsteps[:2]
+    width = abs(a.y - b.y)
+    duration = plan.timing.initial_standing + plan.timing.final_standing
+    return OnlineWalk(
+        CommandSchedule.constant(0.0, 0.0, 0.0), duration, QpMpcConfig(step_width=width)
+    )
 
 
 def online_pattern(walk: OnlineWalk, config: PatternConfig) -> tuple[WalkingPattern, OnlineRollout]:

@@ -357,7 +357,9 @@ class OnlineWalker:
         c, s = math.cos(self._theta), math.sin(self._theta)
         d = xi - mid
         lateral = -s * d[0] + c * d[1]
-        lead: Side = "left" if lateral >= 0.0 else "right"
+        # the unloaded foot (away from the capture point) can lift at once: it steps
+        # first, towards the other; the loaded one steps out next (no crossing)
+        lead: Side = "right" if lateral >= 0.0 else "left"
         self._begin_recovery("standing")
         self._start_walking(lead, self._rec[0])
 
@@ -503,6 +505,8 @@ class OnlineWalker:
         fwd, lat = c * dx + s * dy, -s * dx + c * dy
         out = lat if new.side == "left" else -lat
         tol = self.config.stop_tolerance
+        if self._recovering:  # after recovery steps: stop at the first step roughly beside
+            tol = max(tol, 2.5 * tol)
         return (
             abs(fwd) <= tol
             and abs(out - self.config.step_width) <= tol

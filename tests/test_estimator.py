@@ -1,0 +1,78 @@
+"""State estimator: the pendulum Kalman filter and the orientation filter against the model
+they assume, with noise of known statistics; prediction across a delay."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from zmpwalk.balance.state_estimation import CoMKalman, OrientationFilter
+
+DT, ZC, G = 0.005, 0.68, 9.81
+
+
+def pendulum(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A linear inverted pendulum (x, y) swaying under a ZMP that switches feet every 0.4 s,
+    integrated finely (RK4 at dt / 10), independently of the filter's discretisation."""
+    w2 = G / ZC
+    c, v = np.zeros(2), np.zeros(2)
+    C, V, P = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    for k in range(n):
+        p = np.array([0.02 * k * DT, 0.05 if (k * DT) % 0.8 < 0.4 else -0.05])
+        C[k], V[k], P[k] = c, v, p
+        h = DT / 10
+        for _ in range(10):
+            def f(cc, vv):
+                return vv, w2 * (cc - p)
+            k1 = f(c, v)
+            k2 = f(c + h / 2 * k1[0], v + h / 2 * k1[1])
+            k3 = f(c + h / 2 * k2[0], v + h / 2 * k2[1])
+            k4 = f(c + h * k3[0], v + h * k3[1])
+            c = c + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            v = v + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    return C, V, P
+
+
+def test_kalman_velocity_beats_finite_differences_under_noise() -> None:
+    rng = np.random.default_rng(0)
+    n = 400
+    C, V, P = pendulum(n, rng)
+    # keep the sway bounded: a short run (2 s); the test compares estimators on it
+    noise = 0.003
+    y = C + rng.normal(0.0, noise, C.shape)
+    kf = CoMKalman(DT, ZC, G, kinematic_noise=noise, force_noise=20.0)
+    est = np.array([kf.update(y[k], P[k]) for k in range(n)])
+    fd = np.vstack([np.zeros(2), np.diff(y, axis=0) / DT])
+    sl = slice(50, n)
+    err_kf = np.sqrt(np.mean((est[sl, 1] - V[sl]) ** 2))
+    err_fd = np.sqrt(np.mean((fd[sl] - V[sl]) ** 2))
+    assert err_kf < 0.2 * err_fd
+    assert np.sqrt(np.mean((est[sl, 0] - C[sl]) ** 2)) < noise  # position better than the reading
+
+
+def test_prediction_across_a_delay_matches_the_pendulum() -> None:
+    rng = np.random.default_rng(1)
+    C, V, P = pendulum(120, rng)
+    kf = CoMKalman(DT, ZC, G)
+    d = 4
+    x = kf.predict(np.vstack([C[100], V[100]]), [P[100 + i] for i in range(d)])
+    np.testing.assert_allclose(x[0], C[100 + d], atol=1e-6)
+    np.testing.assert_allclose(x[1], V[100 + d], atol=1e-4)
+
+
+def test_orientation_filter_attenuates_white_noise_as_a_first_order_low_pass() -> None:
+    """Still IMU, orientation noise s, perfect gyro: the estimate's noise is s sqrt(k dt / 2)
+    (variance of a first-order low-pass x+ = (1 - k dt) x + k dt n for white n)."""
+    rng = np.random.default_rng(2)
+    s = math.radians(1.0)
+    f = OrientationFilter(2.0, DT)
+    err = []
+    for k in range(6000):
+        f.update(pin.exp3(rng.normal(0.0, s, 3)), np.zeros(3))
+        if k > 500:
+            err.append(pin.log3(f.R))
+    k_gain = 2 * math.pi * 2.0
+    expected = s * math.sqrt(k_gain * DT / (2.0 - k_gain * DT))
+    np.testing.assert_allclose(np.std(err, axis=0), expected, rtol=0.1)

@@ -1,0 +1,110 @@
+"""Balance under disturbances in MuJoCo on the bundled robot: the live online walker,
+recovery steps against the capture point (Pratt 2006), sensor noise and latency.
+
+Thresholds are on simulated outcomes; capture-point predictions are computed here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from zmpwalk.balance.controller import ControllerConfig
+from zmpwalk.balance.stabilizer import StabilizerGains
+from zmpwalk.footsteps import straight
+from zmpwalk.online.commands import CommandSchedule
+from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
+from zmpwalk.online.live import WalkerTargets
+from zmpwalk.pattern import PatternConfig, generate_pattern
+from zmpwalk.simulation.closed_loop import Push, simulate, simulate_source
+from zmpwalk.simulation.mujoco_model import build_mujoco
+from zmpwalk.simulation.sensors import SensorConfig
+
+
+@pytest.fixture(scope="module")
+def mj(bundled):
+    return build_mujoco(bundled)
+
+
+@pytest.fixture(scope="module")
+def standard_walk(bundled):
+    d = bundled.description
+    return generate_pattern(
+        straight(10, 0.2, 0.2), PatternConfig(com_height=d.com_height, sole=d.soles["left"].shape)
+    )
+
+
+def cop_rms(log) -> float:
+    """RMS distance [m] of MuJoCo's contact CoP (the physical ZMP) from the ZMP reference."""
+    e = np.linalg.norm(log.cop_contact - log.zmp_ref, axis=1)
+    return float(np.sqrt(np.nanmean(e**2)))
+
+
+def live(bundled, vx: float, duration: float, stepping: bool = True) -> WalkerTargets:
+    d = bundled.description
+    return WalkerTargets(
+        CommandSchedule.constant(vx, 0.0, 0.0),
+        duration,
+        QpMpcConfig(com_height=d.com_height),
+        sole=d.soles["left"].shape,
+        recovery=RecoveryConfig(stepping=stepping),
+    )
+
+
+def test_live_walker_walks_the_command_without_replanning_from_the_estimate(bundled, mj):
+    src = live(bundled, 0.2, 6.0)
+    log = simulate_source(src, bundled, ControllerConfig(), mj=mj)
+    assert not log.fell
+    assert src.walker.n_feedback == 0  # undisturbed, the estimate stays on the plan
+    assert cop_rms(log) < 0.03
+    assert log.com_true[-1, 0] > 0.8 * 0.2 * (6.0 - 0.6 - 0.8)  # after the first transfer
+
+
+@pytest.mark.parametrize("direction", ["x", "-x"])
+def test_standing_push_beyond_the_ankle_needs_and_takes_recovery_steps(bundled, mj, direction):
+    """Capture point right after a push J at the CoM: xi = J / (m omega). At 25 N s it lies
+    beyond the sole's front/back edge (0.11 m): the ankle alone fails, stepping recovers,
+    and the robot comes back to rest."""
+    J = 25.0
+    omega = math.sqrt(9.81 / bundled.description.com_height)
+    assert J / (bundled.mass * omega) > 0.11  # the prediction: a step is needed
+    push = (Push(1.0, J, direction),)
+    ankle = simulate_source(live(bundled, 0.0, 3.0, stepping=False), bundled, pushes=push, mj=mj)
+    assert ankle.fell
+    src = live(bundled, 0.0, 4.0)
+    log = simulate_source(src, bundled, pushes=push, mj=mj)
+    assert not log.fell
+    steps = src.walker.recovery_steps
+    assert steps and steps[0].t_trigger < 1.1  # decided during the push
+    sign = 1.0 if direction == "x" else -1.0
+    assert sign * steps[0].x > 0.05  # the first step goes the way of the push
+    speed = np.linalg.norm(log.com_vel_true[-20:], axis=1)
+    assert speed.max() < 0.1  # back at rest
+
+
+def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):
+    J = 0.15 * bundled.mass
+    omega = math.sqrt(9.81 / bundled.description.com_height)
+    assert J / (bundled.mass * omega) < 0.11 - RecoveryConfig().capture_margin
+    src = live(bundled, 0.0, 3.0)
+    log = simulate_source(src, bundled, pushes=(Push(1.0, J, "x"),), mj=mj)
+    assert not log.fell
+    assert src.walker.recovery_steps == [] and src.walker.triggers == []
+
+
+def test_imu_and_ft_noise_filtered(bundled, mj, standard_walk):
+    noisy = SensorConfig(imu_noise=0.5, ft_force_noise=2.0, ft_torque_noise=0.2, seed=1)
+    log = simulate(standard_walk, bundled, ControllerConfig(), mj=mj, sensors=noisy)
+    assert not log.fell
+    assert cop_rms(log) <= 0.030
+    worse = SensorConfig(imu_noise=2.0, ft_force_noise=2.0, ft_torque_noise=0.2, seed=1)
+    assert not simulate(standard_walk, bundled, ControllerConfig(), mj=mj, sensors=worse).fell
+
+
+def test_latency_of_20_ms_with_predicted_state_and_a_lower_zmp_gain(bundled, mj, standard_walk):
+    cfg = ControllerConfig(gains=StabilizerGains(k_c=4.5, k_p=0.25))
+    log = simulate(standard_walk, bundled, cfg, mj=mj, sensors=SensorConfig(latency=0.02))
+    assert not log.fell
+    assert cop_rms(log) <= 0.040
