@@ -105,10 +105,12 @@ def _rest_posture(robot: RobotModel) -> np.ndarray:
     return q
 
 
-def bent_knee_posture(robot: RobotModel, knee_bend: float = 0.8) -> dict[str, float]:
+def bent_knee_posture(
+    robot: RobotModel, knee_bend: float = 0.8, smaller: bool = True
+) -> dict[str, float]:
     """A nominal posture with both knees bent about ``knee_bend`` [rad], inside the limits.
 
-    Tries smaller bends (0.6, 0.4 rad) if the legs' limits refuse that one; raises
+    With ``smaller``, tries 0.6 and 0.4 rad if the legs' limits refuse that one; raises
     :class:`RobotDescriptionError` naming the leg and its knee when none fits.
     """
     from scipy.optimize import least_squares
@@ -132,7 +134,7 @@ def bent_knee_posture(robot: RobotModel, knee_bend: float = 0.8) -> dict[str, fl
         k = g.joints.index(g.knee)
         axes = [_joint_axis_and_origin(robot, qs, j)[0] for j in g.joints]
         found = None
-        for bend in (knee_bend, 0.6, 0.4):
+        for bend in (knee_bend, 0.6, 0.4) if smaller else (knee_bend,):
             drop = g.length * (1.0 - math.cos(0.5 * bend))
             target = pin.SE3(stretched.rotation, stretched.translation + np.array([0, 0, drop]))
             # bent knee only: the knee's bound on the straight side is half the bend
@@ -232,20 +234,51 @@ def servo_gains(robot: RobotModel) -> tuple[float, float]:
     return kp, kp * REFERENCE_KD / REFERENCE_KP
 
 
+MIN_REACH = 0.1
+"""[m] a derived posture whose legs reach less than this step is tried with less knee bend"""
+
+
 def derive_missing(desc: RobotDescription, missing: tuple[str, ...]) -> RobotDescription:
-    """``desc`` with the settings named in ``missing`` derived (see the module docstring)."""
+    """``desc`` with the settings named in ``missing`` derived (see the module docstring).
+
+    Without a nominal posture, knee bends of 0.8, 0.6 and 0.4 rad are tried in turn;
+    the first whose legs reach a :data:`MIN_REACH` step at its own CoM height is kept
+    (else the one reaching furthest); none inside the limits raises.
+    """
     robot = RobotModel(desc)
+    if "nominal_posture" not in missing:
+        return _derive(desc, robot, missing)
+    best: tuple[float, RobotDescription] | None = None
+    problem: RobotDescriptionError | None = None
+    for bend in (0.8, 0.6, 0.4):
+        try:
+            posture = bent_knee_posture(robot, bend, smaller=False)
+            candidate = dataclasses.replace(desc, nominal_posture=posture)
+            out = _derive(candidate, RobotModel(candidate), missing)
+        except RobotDescriptionError as err:
+            problem = err
+            continue
+        if out.max_step_length >= MIN_REACH:
+            return out
+        if best is None or out.max_step_length > best[0]:
+            best = (out.max_step_length, out)
+    if best is not None and best[0] > 0.0:
+        return best[1]
+    raise problem or RobotDescriptionError(
+        "nominal_posture: no bent-knee posture inside the joint limits lets the legs walk; "
+        "give nominal_posture"
+    )
+
+
+def _derive(
+    desc: RobotDescription, robot: RobotModel, missing: tuple[str, ...]
+) -> RobotDescription:
     values: dict[str, object] = {}
-    if "nominal_posture" in missing:
-        posture = bent_knee_posture(robot)
-        desc = dataclasses.replace(desc, nominal_posture=posture)
-        robot = RobotModel(desc)
-        values["nominal_posture"] = posture
     height, width = nominal_measures(robot)
-    com_height = desc.com_height if "com_height" not in missing else height
+    com_height = desc.com_height if "com_height" not in missing else round(height, 3)
     step_width = desc.step_width if "step_width" not in missing else round(width, 3)
     if "com_height" in missing:
-        values["com_height"] = round(com_height, 3)
+        values["com_height"] = com_height
     if "step_width" in missing:
         values["step_width"] = step_width
     if "max_step_length" in missing:
@@ -253,8 +286,8 @@ def derive_missing(desc: RobotDescription, missing: tuple[str, ...]) -> RobotDes
     max_step = float(values.get("max_step_length", desc.max_step_length))  # type: ignore[arg-type]
     if max_step <= 0.0:
         raise RobotDescriptionError(
-            f"com_height: the legs reach no stance at {com_height:g} m with the knees bent "
-            f">= {KNEE_MARGIN:g} rad; lower com_height or give nominal_posture"
+            f"com_height: the legs walk no step at {com_height:g} m with the knees bent "
+            f">= {KNEE_MARGIN:g} rad inside the joint limits; lower com_height or give nominal_posture"
         )
     if "step_length" in missing:
         values["step_length"] = math.floor(50 * max_step) / 100

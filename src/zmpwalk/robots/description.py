@@ -12,7 +12,7 @@ Schema (see ``robots/bundled/humanoid.yaml``)::
     soles:
       left:  {frame: l_sole, length: 0.22, width: 0.12, ankle_ft_frame: l_ankle_ft}
       # or a frame zmpwalk creates (named right_sole) on a link of the URDF:
-      right: {parent: r_foot, offset: [0.02, 0, -0.05], rpy: [0, 0, 0],
+      right: {parent: r_foot, offset: [0.02, 0, -0.05], rpy: [0, 0, 0],  # name: right_sole
               length: 0.22, width: 0.12, ankle_ft_frame: r_foot}
     step_width: 0.2              # optional: lateral distance of the sole centres [m]
     step_length: 0.2             # optional: default step length [m]
@@ -72,7 +72,7 @@ class Sole:
     """A rectangular sole centred on ``frame`` (x forward, z up out of the ground).
 
     With ``parent``, the frame is not in the URDF: zmpwalk creates ``frame``
-    (``<side>_sole``) on link ``parent`` at ``offset`` [m] and ``rpy`` [rad]
+    (``<side>_sole``, or ``name``) on link ``parent`` at ``offset`` [m] and ``rpy`` [rad]
     (roll, pitch, yaw; fixed axes x, y, z as in URDF) in that link's frame.
     """
 
@@ -267,7 +267,10 @@ def _sole(s: dict[str, Any], side: str, where: str) -> Sole:
         parent = _require(s, "parent", str, w)
         offset = _vector3(s.get("offset", [0.0, 0.0, 0.0]), f"{w}.offset", 1.0)
         rpy = _vector3(s.get("rpy", [0.0, 0.0, 0.0]), f"{w}.rpy", 2 * math.pi)
-        return Sole(f"{side}_sole", shape, ft or parent, parent, offset, rpy)
+        frame = s.get("name", f"{side}_sole")
+        if not isinstance(frame, str) or not frame:
+            raise RobotDescriptionError(f"{w}.name: expected a frame name, got {frame!r}")
+        return Sole(frame, shape, ft or parent, parent, offset, rpy)
     if "frame" not in s:
         raise RobotDescriptionError(f"{w}: missing key 'frame' (or 'parent' with 'offset')")
     return Sole(_require(s, "frame", str, w), shape, ft)
