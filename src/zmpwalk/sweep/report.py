@@ -118,7 +118,8 @@ def sweep_summary(spec: SweepSpec, rows: list[dict[str, Any]]) -> dict[str, Any]
 
 
 def plot_sweep(spec: SweepSpec, rows: list[dict[str, Any]], out_dir: Path) -> list[Path]:
-    """One PNG per varied parameter: fall rate (95 % interval) and each run's ZMP RMS error."""
+    """One PNG per varied parameter: fall rate (95 % interval), and the ZMP RMS error of
+    each run that did not fall with the median per group."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -156,30 +157,20 @@ def plot_sweep(spec: SweepSpec, rows: list[dict[str, Any]], out_dir: Path) -> li
 
         xof = {id(r): pos[r[name]] if categorical else float(r[name]) for r in ok}
 
-        for fell, style in (
-            (False, {"color": "tab:blue", "marker": "."}),
-            (True, {"color": "tab:red", "marker": "x"}),
-        ):
-            pts = [
-                (xof[id(r)], 1e3 * r["zmp_rms"])
-                for r in ok
-                if bool(r["fell"]) == fell and r["zmp_rms"] is not None
-            ]
-            if pts:
-                px, py = zip(*pts, strict=True)
-                ax_zmp.scatter(
-                    px,
-                    py,
-                    s=14,
-                    alpha=0.6,
-                    label="fell (until the fall)" if fell else "did not fall",
-                    **style,
-                )
+        # a falling robot's ZMP "error" says nothing of tracking: runs that did not fall only
+        pts = [
+            (xof[id(r)], 1e3 * r["zmp_rms"])
+            for r in ok
+            if not r["fell"] and r["zmp_rms"] is not None
+        ]
+        if pts:
+            px, py = zip(*pts, strict=True)
+            ax_zmp.scatter(px, py, s=14, alpha=0.6, color="tab:blue", label="a run (did not fall)")
         med = np.array(
             [np.nan if g["zmp_rms_median"] is None else 1e3 * g["zmp_rms_median"] for g in groups]
         )
-        ax_zmp.plot(xs, med, "-", color="black", lw=1.5, label="median (did not fall)")
-        ax_zmp.set_ylabel("ZMP error RMS [mm]")
+        ax_zmp.plot(xs, med, "-", color="black", lw=1.5, label="median")
+        ax_zmp.set_ylabel("ZMP error RMS [mm]\n(runs that did not fall)")
         ax_zmp.set_xlabel(label)
         ax_zmp.grid(alpha=0.3)
         ax_zmp.legend(fontsize=8)

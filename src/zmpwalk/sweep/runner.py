@@ -87,11 +87,10 @@ def run_sweep(
         rows = dict(done)
         start = time.perf_counter()
         with _Progress(spec.size, done.values(), progress) as bar:
-            source = (
-                _serial_rows(spec, pending)
-                if serial
-                else _ray_rows(spec, pending, workers, address)
-            )
+            if serial or not pending:  # nothing to run: no Ray to start
+                source = _serial_rows(spec, pending)
+            else:
+                source = _ray_rows(spec, pending, workers, address)
             try:
                 for row in source:
                     results.append(row)
