@@ -24,8 +24,10 @@ def pendulum(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, 
         C[k], V[k], P[k] = c, v, p
         h = DT / 10
         for _ in range(10):
-            def f(cc, vv):
+
+            def f(cc, vv, p=p):
                 return vv, w2 * (cc - p)
+
             k1 = f(c, v)
             k2 = f(c + h / 2 * k1[0], v + h / 2 * k1[1])
             k3 = f(c + h / 2 * k2[0], v + h / 2 * k2[1])
