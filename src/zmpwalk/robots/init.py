@@ -300,7 +300,7 @@ def init_description(
         if side in arms:
             joints, end = arms[side]
             limbs.append(Limb(f"{side}_arm", end, tuple(joints), "position"))
-    soles = {
+    soles: dict[str, Sole] = {
         side: Sole(
             sole_name[side],
             feet[side].shape,

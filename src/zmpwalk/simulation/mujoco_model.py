@@ -9,7 +9,7 @@
 2. a free joint on the root link (MuJoCo's URDF import would otherwise fuse the
    root into the world); robot geoms collide with the ground but not with each other;
 3. a ground plane with a checker texture (motion shows in the video) and a light;
-4. on each foot, the URDF's collision geometry replaced by a box matching the
+4. on each foot, the URDF's collision geometry (that of links fixed to it included) replaced by a box matching the
    description's sole, its bottom face on the sole frame (a URDF frame, or one
    the description creates from a parent link and an offset: both are pinocchio
    frames, placed here on the MuJoCo body of their parent joint);
@@ -150,6 +150,11 @@ def _import_urdf(
     spec.option.timestep = cfg.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.compiler.autolimits = True
+    # URDFs with zero or non-physical inertias (iCub's ankles, Romeo's fingers): bounded
+    # and balanced at compile time; a valid inertia is left as it is
+    spec.compiler.boundmass = 1e-4
+    spec.compiler.boundinertia = 1e-7
+    spec.compiler.balanceinertia = True
     spec.visual.global_.offwidth = 960
     spec.visual.global_.offheight = 720
     return spec
@@ -229,7 +234,7 @@ def _add_soles(
     meshes = set()
     for side in SIDES:
         body = spec.body(frames.foot_body[side])
-        for geom in list(body.geoms):
+        for geom in _rigid_geoms(body):  # the foot's and those of links fixed to it
             meshes.add(geom.meshname)
             spec.delete(geom)
         shape = robot.description.soles[side].shape
@@ -251,6 +256,15 @@ def _add_soles(
     for mesh in list(spec.meshes):
         if mesh.name in meshes:  # the feet's former meshes, used by no geom now
             spec.delete(mesh)
+
+
+def _rigid_geoms(body: mujoco.MjsBody) -> list[mujoco.MjsGeom]:
+    """Geoms of ``body`` and of its descendants fixed to it (bodies without joints)."""
+    out = list(body.geoms)
+    for child in body.bodies:
+        if not child.joints:
+            out += _rigid_geoms(child)
+    return out
 
 
 def _add_sites(spec: mujoco.MjSpec, frames: _Frames) -> None:

@@ -1,0 +1,250 @@
+"""Descriptions from a URDF: created sole frames, derived settings, joint limits, init and check."""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from zmpwalk.exceptions import KinematicsError, RobotDescriptionError
+from zmpwalk.footsteps import straight
+from zmpwalk.kinematics.joint_trajectory import resolve_pattern
+from zmpwalk.pattern import PatternConfig, generate_pattern
+from zmpwalk.robots import BUNDLED, RobotModel, derive, load_description
+from zmpwalk.robots.check import check_robot
+from zmpwalk.robots.init import init_description, write_description
+from zmpwalk.robots.packages import resolve_uri
+
+URDF = BUNDLED.parent / "humanoid.urdf"
+
+
+def _edited_urdf(tmp_path: Path, edit) -> Path:
+    tree = ET.parse(URDF)
+    edit(tree.getroot())
+    out = tmp_path / "robot.urdf"
+    tree.write(out)
+    return out
+
+
+def _description(tmp_path: Path, urdf: Path, name: str = "robot.yaml", **changes) -> Path:
+    data = yaml.safe_load(BUNDLED.read_text())
+    data["urdf"] = str(urdf)
+    for key, value in changes.items():
+        if value is None:
+            data.pop(key, None)
+        else:
+            data[key] = value
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _plan(robot: RobotModel, length: float = 0.2, steps: int = 2):
+    d = robot.description
+    cfg = PatternConfig(com_height=d.com_height, sole=d.soles["left"].shape)
+    return resolve_pattern(generate_pattern(straight(steps, length, 0.2), cfg), robot)
+
+
+def _without_soles(root: ET.Element) -> None:
+    for tag in ("joint", "link"):
+        for e in list(root.findall(tag)):
+            if e.get("name") in ("left_sole_joint", "right_sole_joint", "left_sole", "right_sole"):
+                root.remove(e)
+
+
+def test_parent_offset_soles_equal_the_urdf_frames(tmp_path: Path) -> None:
+    """An URDF without sole links + parent/offset soles plans as the URDF with them (1e-9 m)."""
+    root = ET.parse(URDF).getroot()
+    joint = next(j for j in root.iter("joint") if j.get("name") == "left_sole_joint")
+    offset = [float(x) for x in joint.find("origin").get("xyz").split()]
+    bare = _edited_urdf(tmp_path, _without_soles)
+    soles = {
+        side: {"parent": f"{side}_foot", "offset": offset, "rpy": [0, 0, 0], "length": 0.22,
+               "width": 0.12, "ankle_ft_frame": f"{side}_ankle_ft"}
+        for side in ("left", "right")
+    }  # fmt: skip
+    limbs = yaml.safe_load(BUNDLED.read_text())["limbs"]
+    for limb in limbs:
+        limb["end_frame"] = limb["end_frame"].replace("left_sole", "left_sole")
+    made = RobotModel(load_description(_description(tmp_path, bare, soles=soles, limbs=limbs)))
+    given = RobotModel(load_description(BUNDLED))
+    assert made.model.frames[made.sole_frame_ids["left"]].type.name == "OP_FRAME"
+    for robot in (made, given):
+        robot.update(robot.q_nominal)
+    for side in ("left", "right"):
+        np.testing.assert_allclose(
+            made.frame_pose(made.sole_frame_ids[side])[0],
+            given.frame_pose(given.sole_frame_ids[side])[0],
+            atol=1e-12,
+        )
+    a, b = _plan(made), _plan(given)
+    assert np.max(np.abs(a.q - b.q)) < 1e-9
+
+
+def test_sole_schema_errors_name_the_field(tmp_path: Path) -> None:
+    bad = {"left": {"parent": "left_foot", "offset": [0, 0], "length": 0.2, "width": 0.1},
+           "right": {"frame": "right_sole", "length": 0.22, "width": 0.12}}  # fmt: skip
+    with pytest.raises(RobotDescriptionError, match=r"soles\.left\.offset: expected three numbers"):
+        load_description(_description(tmp_path, URDF, soles=bad))
+    bad["left"] = {"parent": "left_fot", "offset": [0, 0, -0.06], "length": 0.2, "width": 0.1}
+    limbs = yaml.safe_load(BUNDLED.read_text())["limbs"]
+    with pytest.raises(
+        RobotDescriptionError, match=r"soles\.left\.parent: .*did you mean 'left_foot'"
+    ):
+        RobotModel(load_description(_description(tmp_path, URDF, soles=bad, limbs=limbs)))
+    with pytest.raises(RobotDescriptionError, match=r"servo\.kp: must be in \[1, 1e\+07\], got -1"):
+        load_description(_description(tmp_path, URDF, servo={"kp": -1.0}))
+
+
+def test_derived_settings_of_the_bundled_robot(tmp_path: Path, bundled: RobotModel) -> None:
+    """Without settings in the file: CoM height and sole distance of the nominal posture
+    (pinocchio), a reach between the step it walks (0.30 m) and the one it falls at (0.35 m)."""
+    path = _description(
+        tmp_path, URDF, com_height=None, step_width=None, step_length=None,
+        max_step_length=None, servo=None,
+    )  # fmt: skip
+    d = load_description(path)
+    assert set(d.derived) == {"com_height", "step_width", "step_length", "max_step_length",
+                              "servo_kp", "servo_kd"}  # fmt: skip
+    bundled.update(bundled.q_nominal)
+    sole = bundled.frame_pose(bundled.sole_frame_ids["left"])[0]
+    assert d.com_height == pytest.approx(bundled.com[2] - sole[2], abs=1e-3)
+    assert d.step_width == pytest.approx(0.18, abs=1e-3)  # hips 0.18 m apart, legs vertical
+    assert 0.30 <= d.max_step_length < 0.35
+    assert d.step_length == pytest.approx(np.floor(50 * d.max_step_length) / 100)
+    assert d.servo_kp == pytest.approx(3.0e4 * 0.71 / 0.60, rel=0.01)  # 45.8 kg, 0.71 m legs
+    assert d.servo_kd / d.servo_kp == pytest.approx(400 / 3e4, rel=0.01)
+
+
+def test_a_step_the_legs_cannot_reach_is_refused(bundled: RobotModel) -> None:
+    """0.35 m at z_c 0.68 m straightens the knee (it fell in MuJoCo): refused, not walked."""
+    with pytest.raises(KinematicsError, match=r"cannot follow the pattern at t = \d+\.\d+ s"):
+        _plan(bundled, 0.35, 4)
+    assert not derive.walk_reaches(bundled, 0.35, 0.68, 0.2)
+    assert derive.walk_reaches(bundled, 0.30, 0.68, 0.2)
+
+
+def test_joint_limit_refuses_the_pattern_naming_joint_time_bound(tmp_path: Path) -> None:
+    def knee_limit(root: ET.Element) -> None:
+        for j in root.iter("joint"):
+            if j.get("name") == "left_knee":
+                j.find("limit").set("upper", "1.0")
+
+    robot = RobotModel(load_description(_description(tmp_path, _edited_urdf(tmp_path, knee_limit))))
+    with pytest.raises(
+        KinematicsError,
+        match=r"'left_knee' reaches 1\.\d+ rad at t = \d+\.\d+ s, beyond its upper limit 1 rad",
+    ):
+        _plan(robot)
+
+
+def test_no_nominal_posture_finds_bent_knees_inside_the_limits(tmp_path: Path) -> None:
+    d = load_description(_description(tmp_path, URDF, nominal_posture=None))
+    robot = RobotModel(d)
+    q = robot.q_nominal[7:]
+    assert np.all(q >= robot.lower[7:]) and np.all(q <= robot.upper[7:])
+    assert d.nominal_posture["left_knee"] > 0.3 and d.nominal_posture["right_knee"] > 0.3
+    robot.update(robot.q_nominal)  # soles flat and level (pinocchio FK)
+    for side in ("left", "right"):
+        R = robot.frame_pose(robot.sole_frame_ids[side])[1]
+        np.testing.assert_allclose(R, np.eye(3), atol=1e-7)
+    traj = _plan(robot)
+    assert traj.errors.joint_limit_violation == 0.0
+
+
+def test_no_nominal_posture_and_no_bent_knee_inside_the_limits_is_refused(tmp_path: Path) -> None:
+    def straight_knee(root: ET.Element) -> None:
+        for j in root.iter("joint"):
+            if j.get("name") == "right_knee":
+                j.find("limit").set("lower", "-0.01")
+                j.find("limit").set("upper", "0.01")
+
+    urdf = _edited_urdf(tmp_path, straight_knee)
+    with pytest.raises(RobotDescriptionError, match=r"nominal_posture: .*right leg.*'right_knee'"):
+        load_description(_description(tmp_path, urdf, nominal_posture=None))
+
+
+def test_nominal_posture_outside_a_limit_is_refused(tmp_path: Path) -> None:
+    posture = yaml.safe_load(BUNDLED.read_text())["nominal_posture"] | {"left_knee": 2.5}
+    with pytest.raises(
+        RobotDescriptionError, match=r"nominal_posture\.left_knee: 2\.5 rad .*\[0, 2\.3\]"
+    ):
+        RobotModel(load_description(_description(tmp_path, URDF, nominal_posture=posture)))
+
+
+def test_init_on_the_bundled_urdf_finds_its_soles_legs_and_arms(tmp_path: Path) -> None:
+    """The footprint of the foot box gives the sole the URDF places by hand (pinocchio FK)."""
+    result = write_description(URDF, tmp_path / "bundled.yaml")
+    assert result.description is not None and not result.notes
+    data = yaml.safe_load((tmp_path / "bundled.yaml").read_text())
+    assert data["soles"]["left"]["parent"] == "left_foot"
+    made = RobotModel(load_description(tmp_path / "bundled.yaml"))
+    given = RobotModel(load_description(BUNDLED))
+    for r in (made, given):
+        r.update(r.q_nominal)
+    for side in ("left", "right"):
+        p_made = made.frame_pose(made.sole_frame_ids[side])[0] - made.base_pose()[0]
+        p_given = given.frame_pose(given.sole_frame_ids[side])[0] - given.base_pose()[0]
+        np.testing.assert_allclose(p_made[:2], p_given[:2], atol=0.02)  # postures differ
+        assert made.description.soles[side].shape == given.description.soles[side].shape
+    legs = [lb for lb in made.description.limbs if lb.task == "pose"]
+    assert [len(lb.joints) for lb in legs] == [6, 6]
+    assert {lb.name for lb in made.description.limbs} == {
+        "left_leg",
+        "right_leg",
+        "left_arm",
+        "right_arm",
+    }
+    assert made.description.imu_frame == "imu"
+    assert _plan(made, made.description.step_length).errors.joint_limit_violation == 0.0
+
+
+def test_package_uris_resolve_through_package_dirs_and_ros_package_path(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pkg = tmp_path / "share" / "my_robot" / "meshes"
+    pkg.mkdir(parents=True)
+    (pkg / "foot.stl").write_bytes(b"solid x\nendsolid x\n")
+    urdf = tmp_path / "elsewhere" / "r.urdf"
+    uri = "package://my_robot/meshes/foot.stl"
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    with pytest.raises(
+        RobotDescriptionError, match=r"package://my_robot/meshes/foot\.stl not found; add"
+    ):
+        resolve_uri(uri, urdf)
+    assert resolve_uri(uri, urdf, [tmp_path / "share"]) == pkg / "foot.stl"
+    assert resolve_uri(uri, urdf, [tmp_path / "share" / "my_robot"]) == pkg / "foot.stl"
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "share"))
+    assert resolve_uri(uri, urdf) == pkg / "foot.stl"
+
+
+def test_check_reports_measures_and_warnings(tmp_path: Path) -> None:
+    report = check_robot(BUNDLED)
+    assert report.mass == pytest.approx(45.8, abs=0.01)
+    assert report.hip_width == pytest.approx(0.18, abs=1e-9)  # hip joints at y = +-0.09 (URDF)
+    assert report.warnings == ()
+    assert re.search(r"links \(28\): pelvis", report.text)
+    assert "joint frames (20)" in report.text and "--full" in report.text
+    assert "--full" not in check_robot(BUNDLED, full=True).text
+    posture = yaml.safe_load(BUNDLED.read_text())["nominal_posture"] | {"left_elbow": -0.01}
+    warned = check_robot(_description(tmp_path, URDF, nominal_posture=posture))
+    assert any(re.match(r"nominal_posture\.left_elbow: -0\.0100 rad is within .* limit 0", w)
+               for w in warned.warnings)  # fmt: skip
+
+
+def test_init_asks_for_what_it_cannot_decide(tmp_path: Path) -> None:
+    """A leg of five joints: the file asks for six, says so, and does not load."""
+
+    def five_joints(root: ET.Element) -> None:
+        for j in root.iter("joint"):
+            if j.get("name") == "left_hip_yaw":
+                j.set("type", "fixed")
+
+    result = init_description(_edited_urdf(tmp_path, five_joints))
+    assert result.description is None
+    assert any("ASK: the left leg has 5 joints; zmpwalk needs six" in n for n in result.notes)
+    assert "# NOTE: ASK: the left leg has 5 joints" in result.text
