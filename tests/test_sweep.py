@@ -319,3 +319,35 @@ def test_mass_noise_changes_each_body_within_3_sd(bundled: RobotModel) -> None:
     data = mujoco.MjData(m)
     mujoco.mj_forward(m, data)
     assert np.all(np.isfinite(data.qacc))
+
+
+def test_a_row_is_what_simulate_run_gives_for_the_same_settings(
+    bundled: RobotModel, tmp_path: Path
+) -> None:
+    from zmpwalk.pipeline import RunSettings, simulate_run
+    from zmpwalk.results.sim_files import simulation_summary
+    from zmpwalk.simulation.log import Push
+    from zmpwalk.simulation.sensors import SensorConfig
+    from zmpwalk.sweep.spec import sensor_seed
+
+    spec = {
+        "run": "stand",
+        "options": {"duration": 2.0, "push_time": 0.5, "push_direction": "x", "imu_noise": 0.5},
+        "vary": {"push_impulse": {"values": [22.0]}},
+    }
+    result = run_sweep(_write(tmp_path, spec), tmp_path / "o", workers=1, progress=False)
+    (row,) = result.rows
+    desc = bundled.description
+    settings = RunSettings(
+        pattern=PatternConfig(com_height=desc.com_height, sole=desc.soles["left"].shape),
+        pushes=(Push(time=0.5, impulse=22.0, direction="x"),),
+        sensors=SensorConfig(imu_noise=0.5, seed=sensor_seed(row["seed"])),
+        video=False,
+    )
+    run = simulate_run(standing(0.2, 2.0), settings, bundled)
+    s = simulation_summary(run.log, run.pattern)
+    assert run.recovery is not None and len(run.recovery.steps) >= 1  # the push calls for steps
+    assert row["recovery_steps"] == len(run.recovery.steps)
+    assert (row["fell"], row["fall_time"]) == (s.fell, s.fall_time)
+    assert (row["zmp_rms"], row["zmp_max"]) == (s.zmp_error.rms, s.zmp_error.max)
+    assert row["inside_share"] == s.zmp_inside_support_share

@@ -6,8 +6,9 @@ the command line's own tables (:mod:`zmpwalk.cli.settings`), so each name maps t
 the config class and field it sets, with that field's bounds; the settings of a
 run are then built by the same functions as the command line's. Three groups are
 declared here: the few plain options of the commands (``standing``, ``duration``,
-``controller``, ``dance``, ``robot``), and the model parameters a campaign varies
-on the simulated robot (:class:`ModelVariation`).
+``controller``, ``dance``, ``robot``), the model parameters a campaign varies on the
+simulated robot (:class:`ModelVariation`), and the sensors' noise and latency
+(:class:`~zmpwalk.simulation.sensors.SensorConfig`, its seed each run's own).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from typing import Any
 
 from zmpwalk.cli import settings as cli_settings
 from zmpwalk.cli.options import FieldOption, Values
-from zmpwalk.config import Config, Param, default_of, field_param, param
+from zmpwalk.config import Config, Param, default_of, field_param, param, params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, SoleShape, StepLimits
 from zmpwalk.footsteps import standing as standing_plan
@@ -29,6 +30,7 @@ from zmpwalk.pattern import CONTROLLERS
 from zmpwalk.pipeline import RunSettings
 from zmpwalk.robots.description import RobotDescription
 from zmpwalk.simulation.log import check_pushes
+from zmpwalk.simulation.sensors import SensorConfig
 
 RUNS = ("walk", "stand")
 """the kinds of run a sweep repeats"""
@@ -156,6 +158,9 @@ def parameters(run: str) -> dict[str, Parameter]:
         out[name] = Parameter(name, CommandOptions, name)
     for f in dataclasses.fields(ModelVariation):
         out[f.name] = Parameter(f.name, ModelVariation, f.name)
+    for f, _ in params(SensorConfig):
+        if f.name != "seed":  # each run's own, from its seed
+            out[f.name] = Parameter(f.name, SensorConfig, f.name)
     return out
 
 
@@ -205,8 +210,12 @@ class BuiltRun:
     robot: str
 
 
-def build_run(run: str, values: Mapping[str, Any], robot: RobotDescription) -> BuiltRun:
+def build_run(
+    run: str, values: Mapping[str, Any], robot: RobotDescription, sensor_seed: int = 0
+) -> BuiltRun:
     """The footsteps and settings of a ``run`` with parameter ``values`` (names -> values).
+
+    ``sensor_seed`` seeds the sensor noise (each run's own, see :func:`~zmpwalk.sweep.spec.sensor_seed`).
 
     Validates every value (bounds, relations, the footstep limits, the pushes
     within the run, the control period against the physics step); raises
@@ -217,12 +226,15 @@ def build_run(run: str, values: Mapping[str, Any], robot: RobotDescription) -> B
     opts["video"] = False
     plain: dict[str, Any] = {}
     model: dict[str, Any] = {}
+    sensors: dict[str, Any] = {}
     for name, value in values.items():
         p = table[name]
         if p.cls is CommandOptions:
             plain[name] = value
         elif p.cls is ModelVariation:
             model[name] = value
+        elif p.cls is SensorConfig:
+            sensors[name] = value
         elif p.multiple:
             opts[name] = tuple(value) if isinstance(value, (list, tuple)) else (value,)
         else:
@@ -244,6 +256,9 @@ def build_run(run: str, values: Mapping[str, Any], robot: RobotDescription) -> B
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
     settings = cli_settings.run_settings(opts, cfg, command.dance, multibody)
+    sensor_config = SensorConfig(**sensors, seed=sensor_seed)
+    sensor_config.delay_ticks(cfg.dt)
+    settings = settings.replace(sensors=sensor_config)
     _validate_plan(plan, cfg.limits, cfg.sole)
     check_pushes(settings.pushes, plan.duration)
     _check_period(cfg.dt, settings.simulation.timestep)

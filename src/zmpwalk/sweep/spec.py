@@ -181,6 +181,11 @@ def run_seed(spec_seed: int, index: int) -> int:
     return int(ss.generate_state(1, np.uint64)[0])
 
 
+def sensor_seed(seed: int) -> int:
+    """The sensor-noise seed of run ``seed`` (a stream apart from its draws and its robot)."""
+    return int(np.random.SeedSequence(seed, spawn_key=(2,)).generate_state(1, np.uint32)[0])
+
+
 def model_rng(seed: int) -> np.random.Generator:
     """The random numbers of run ``seed``'s simulated robot (a stream apart from its draws)."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
@@ -355,15 +360,23 @@ def check_runs(
     for r in todo:
         values = {**spec.options, **r.params}
         what = ", ".join(f"{k}={_text(v)}" for k, v in r.params.items())
-        _build(spec, values, desc, lambda key: _where(spec, key), f"run {r.index} ({what}): ")
+        _build(
+            spec, values, desc, lambda key: _where(spec, key), f"run {r.index} ({what}): ",
+            sensor_seed(r.seed),
+        )  # fmt: skip
     return todo
 
 
 def _build(
-    spec: SweepSpec, values: dict[str, Any], desc: RobotDescription, where: Any, prefix: str
+    spec: SweepSpec,
+    values: dict[str, Any],
+    desc: RobotDescription,
+    where: Any,
+    prefix: str,
+    seed: int = 0,
 ) -> None:
     try:
-        build_run(spec.run, values, desc)
+        build_run(spec.run, values, desc, seed)
     except SpecError:
         raise
     except InvalidParameter as err:
