@@ -9,6 +9,9 @@ One invocation measures, on the same machine one after the other:
    reported apart), with one warm-up run per worker (each worker process imports
    zmpwalk and builds the robot's models once, on its first task).
 
+3. control: two plain serial processes at once (no Ray), half the runs each: how
+   much a run slows down when both cores are busy, Ray or not.
+
 Throughput is runs per second over the measured runs. Ray's overhead per run is
 what each run costs a worker beyond its own time (``wall_time`` in results.csv):
 ``elapsed * workers / runs - mean(wall_time)``, so it includes the scheduling, the
@@ -36,6 +39,41 @@ def spec(runs: int, steps: int, seed: int) -> dict:
         "runs": runs,
         "seed": seed,
         "vary": {"friction": {"uniform": [0.6, 1.0]}, "mass_scale": {"uniform": [0.95, 1.05]}},
+    }
+
+
+def two_processes(tmp: Path, runs: int, steps: int) -> dict:
+    """Two serial sweeps in two processes at once (no Ray): elapsed and a run's own time."""
+    import subprocess
+    import sys
+
+    code = (
+        "import json, sys; from zmpwalk.sweep import parse_spec, run_sweep; "
+        "spec = parse_spec(json.loads(sys.argv[1])); "
+        "run_sweep(parse_spec({**json.loads(sys.argv[1]), 'runs': 1, 'seed': 97}), "
+        "sys.argv[2] + '_warm', workers=1, progress=False, figures=False); "
+        "r = run_sweep(spec, sys.argv[2], workers=1, progress=False, figures=False); "
+        "print(json.dumps([r.elapsed, sum(x['wall_time'] for x in r.rows) / len(r.rows)]))"
+    )
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                code,
+                json.dumps(spec(runs // 2, steps, 50 + i)),
+                str(tmp / f"control{i}"),
+            ],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for i in range(2)
+    ]
+    out = [json.loads(p.communicate()[0].strip().splitlines()[-1]) for p in procs]
+    return {
+        "elapsed_s": max(o[0] for o in out),
+        "runs_per_s": runs / max(o[0] for o in out),
+        "run_wall_s": statistics.mean(o[1] for o in out),
     }
 
 
@@ -79,6 +117,8 @@ def main() -> None:
     empty_task = (time.perf_counter() - t0) * args.workers / n_empty
     ray.shutdown()
 
+    control = two_processes(tmp, args.runs, args.steps)
+
     def wall(rows: list[dict]) -> float:
         return statistics.mean(r["wall_time"] for r in rows)
 
@@ -109,6 +149,7 @@ def main() -> None:
         "ray_overhead_share": overhead / run_ray,
         "serial_overhead_per_run_s": serial_overhead,
         "empty_task_s": empty_task,
+        "control_two_serial_processes": control,
         "rows_identical": same,
     }
     print(json.dumps(result, indent=2))
@@ -116,6 +157,10 @@ def main() -> None:
         f"speedup {t2 / t1:.2f}x with {args.workers} workers (target >= 1.7x); Ray overhead "
         f"{1e3 * overhead:.1f} ms per run = {100 * overhead / run_ray:.1f} % of a run's "
         f"{run_ray:.2f} s (target <= 5 %); empty task {1e3 * empty_task:.2f} ms; rows identical: {same}"
+    )
+    print(
+        f"control, 2 plain processes at once: {control['runs_per_s'] / t1:.2f}x; a run takes "
+        f"{control['run_wall_s']:.2f} s there, {run_ray:.2f} s in Ray, {run_serial:.2f} s alone"
     )
 
 
