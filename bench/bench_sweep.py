@@ -1,6 +1,6 @@
 """Sweep throughput: 2 Ray workers against 1 (serial, in-process), and Ray's overhead per run.
 
-    .venv/bin/python bench/bench_sweep.py [--runs 16] [--steps 2] [--workers 2]
+    .venv/bin/python bench/bench_sweep.py [--runs 24] [--steps 2] [--workers 2]
 
 One invocation measures, on the same machine one after the other:
 
@@ -79,7 +79,7 @@ def two_processes(tmp: Path, runs: int, steps: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=16)
+    ap.add_argument("--runs", type=int, default=24)
     ap.add_argument("--steps", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()

@@ -9,6 +9,7 @@ Ray started with ``num_cpus=workers`` (the machine's cores by default) or, with
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 import time
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from zmpwalk.exceptions import ZmpwalkError
 from zmpwalk.sweep.execute import execute_run
 from zmpwalk.sweep.results import SUMMARY, ResultsFile, write_json
 from zmpwalk.sweep.spec import RunSpec, SpecError, SweepSpec, check_runs, load_spec
@@ -79,6 +81,11 @@ def run_sweep(
         raise SpecError("workers", f"must be an integer >= 1, got {workers!r}")
     runs = check_runs(spec)
     serial = workers == 1 and address is None
+    if not serial and importlib.util.find_spec("ray") is None:
+        raise ZmpwalkError(
+            "sweep: more than one worker runs on Ray, which is not installed: "
+            "pip install 'ray>=2.40' (or --workers 1: one run after the other, no Ray)"
+        )
     n_workers = workers or (os.cpu_count() or 1)
     out = Path(out_dir)
     with ResultsFile(out, spec) as results:
