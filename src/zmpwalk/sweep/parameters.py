@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -127,17 +128,23 @@ class Parameter:
 
 _STAND_PATTERN = tuple(o for o in cli_settings.PATTERN if o.name != "step_height")
 _STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
-_NOT_IN_SWEEPS = ("video",)
-"""options a sweep sets itself (no video of thousands of runs)"""
+_NOT_IN_SWEEPS = ("video", "seed")
+"""options a sweep sets itself: no video of thousands of runs; the sensor-noise seed
+is each run's own"""
+_SENSORS: tuple[FieldOption, ...] = getattr(cli_settings, "SENSORS", ())
+"""the command line's sensor and recovery options (where it has them)"""
+_ROBOT_DEFAULTS = "robot" in inspect.signature(cli_settings.run_settings).parameters
+"""the command line's builders take the robot's description (its step size and servo
+gains are the defaults): compatibility with both forms until the older one is gone"""
 
 OPTIONS: dict[str, tuple[FieldOption, ...]] = {
     "walk": (
         *cli_settings.WALK, *cli_settings.PATTERN, *cli_settings.CONTROLLER,
-        *cli_settings.STABILIZER, *cli_settings.PHYSICS, *cli_settings.PUSHES,
+        *cli_settings.STABILIZER, *cli_settings.PHYSICS, *_SENSORS, *cli_settings.PUSHES,
     ),
     "stand": (
         *_STAND_WIDTH, *_STAND_PATTERN, *cli_settings.STABILIZER, *cli_settings.PHYSICS,
-        *cli_settings.PUSHES,
+        *_SENSORS, *cli_settings.PUSHES,
     ),
 }  # fmt: skip
 """the command line's options of each run (as ``zmpwalk walk`` and ``zmpwalk stand``)"""
@@ -158,8 +165,8 @@ def parameters(run: str) -> dict[str, Parameter]:
         out[name] = Parameter(name, CommandOptions, name)
     for f in dataclasses.fields(ModelVariation):
         out[f.name] = Parameter(f.name, ModelVariation, f.name)
-    for f, _ in params(SensorConfig):
-        if f.name != "seed":  # each run's own, from its seed
+    for f, _ in params(SensorConfig):  # those the command line does not offer one by one
+        if f.name != "seed" and f.name not in out:  # the seed: each run's own
             out[f.name] = Parameter(f.name, SensorConfig, f.name)
     return out
 
@@ -241,11 +248,15 @@ def build_run(
             opts[name] = value
     command = CommandOptions(**plain)
     variation = ModelVariation(**model)
+    desc = (robot,) if _ROBOT_DEFAULTS else ()
+    footstep_plan: Any = cli_settings.footstep_plan
+    run_settings: Any = cli_settings.run_settings
     if run == "walk":
-        plan = cli_settings.footstep_plan(opts, None, command.standing)
+        plan = footstep_plan(opts, None, command.standing, *desc)
         cfg = cli_settings.pattern_config(opts, command.controller, robot)
     else:
-        plan = standing_plan(opts["step_width"], command.duration)
+        width: Any = opts["step_width"] or getattr(robot, "step_width", None)
+        plan = standing_plan(width, command.duration)
         cfg = cli_settings.pattern_config(opts, "preview", robot)
     if variation.sole_length is not None or variation.sole_width is not None:
         cfg = cfg.replace(
@@ -255,8 +266,8 @@ def build_run(
             )
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
-    settings = cli_settings.run_settings(opts, cfg, command.dance, multibody)
-    sensor_config = SensorConfig(**sensors, seed=sensor_seed)
+    settings = run_settings(opts, cfg, *desc, command.dance, multibody)
+    sensor_config = settings.sensors.replace(**sensors, seed=sensor_seed)
     sensor_config.delay_ticks(cfg.dt)
     settings = settings.replace(sensors=sensor_config)
     _validate_plan(plan, cfg.limits, cfg.sole)
