@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -29,7 +31,7 @@ from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
 from zmpwalk.simulation.mujoco_model import MujocoRobot, SimulationConfig, build_mujoco
 from zmpwalk.simulation.sensors import SensorConfig, SensorModel
 
-__all__ = ["Push", "SimulationLog", "simulate", "simulate_source"]
+__all__ = ["ClosedLoop", "Push", "SimulationLog", "TickRecord", "simulate", "simulate_source"]
 
 
 def contact_cop(mj: MujocoRobot, data: mujoco.MjData) -> tuple[np.ndarray, float]:
@@ -93,6 +95,165 @@ def simulate(
     )  # fmt: skip
 
 
+@dataclass(frozen=True)
+class TickRecord:
+    """What one controller tick measured and commanded (world frame, SI units)."""
+
+    t: float
+    base_position: np.ndarray
+    base_quaternion: np.ndarray
+    """(x, y, z, w)"""
+    com_true: np.ndarray
+    com_estimate: np.ndarray
+    zmp_measured: np.ndarray
+    cop_contact: np.ndarray
+    normal_force: np.ndarray
+    foot_tilt: np.ndarray
+    com_ref: np.ndarray
+    """(2,) horizontal CoM reference [m]"""
+    zmp_ref: np.ndarray
+    com_vel_true: np.ndarray
+    com_vel_estimate: np.ndarray
+    margin: float
+    """signed distance of the measured ZMP inside the loaded feet's polygon [m] (NaN: none)"""
+    feet: dict[str, np.ndarray]
+    """each sole's (x, y, yaw) in MuJoCo"""
+    joints: np.ndarray
+    """measured joint angles, pinocchio order [rad]"""
+    fell: bool
+
+
+class ClosedLoop:
+    """The MuJoCo closed loop, one controller tick per :meth:`step`.
+
+    :func:`simulate_source` runs it to the end of its source; live driving steps
+    it against the wall clock and pushes the robot as it goes.
+    """
+
+    def __init__(
+        self,
+        source: TargetSource,
+        robot: RobotModel,
+        controller_config: ControllerConfig | None = None,
+        sim_config: SimulationConfig | None = None,
+        mj: MujocoRobot | None = None,
+        sensors: SensorConfig | None = None,
+    ) -> None:
+        self.source = source
+        self.sensor_config = sensors or SensorConfig()
+        self.mj = mj or build_mujoco(robot, sim_config or SimulationConfig())
+        m = self.mj.model
+        self.dt = source.dt
+        self.n_sub = round(self.dt / m.opt.timestep)
+        if self.n_sub < 1 or abs(self.n_sub * m.opt.timestep - self.dt) > 1e-9:
+            raise InvalidParameter(
+                "dt",
+                f"must be a multiple of the physics step {m.opt.timestep:g} s, got {self.dt:g}",
+            )
+        self.sensor_model = SensorModel(self.sensor_config, self.dt)
+        self.controller = BalanceController(
+            robot, source, foot_sensors(self.mj), controller_config, self.sensor_config.latency
+        )
+        self.data = mujoco.MjData(m)
+        q0 = self.controller.q_ref
+        self.data.qpos[:3] = q0[:3]
+        self.data.qpos[3:7] = q0[[6, 3, 4, 5]]  # pinocchio (x, y, z, w) -> MuJoCo (w, x, y, z)
+        self.data.qpos[self.mj.qpos_of_joint] = q0[7:]
+        self.data.ctrl[self.mj.actuator_of_joint] = self.mj.servo_control(
+            q0[7:], np.zeros(q0.shape[0] - 7)
+        )
+        mujoco.mj_forward(m, self.data)
+        self.base_z0 = float(self.data.qpos[2])
+        self._v_prev = np.zeros(q0.shape[0] - 7)
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return float(self.data.time)
+
+    def step(self, k: int, push_force: np.ndarray | None = None) -> TickRecord:
+        """Controller tick ``k``, then the physics until the next one (unless the robot fell).
+
+        ``push_force`` (3,) [N], world, acts on the base during this tick.
+        """
+        mj, data = self.mj, self.data
+        meas = self.sensor_model.read(read_measurement(mj, data))
+        q_prev = self.controller.q_ref[7:].copy()
+        out = self.controller.update(k, meas)
+        data.xfrc_applied[mj.base_body, :3] = 0.0 if push_force is None else push_force
+        record = self._record(out)
+        if not record.fell:
+            self._advance(q_prev, out.joint_targets, out.joint_velocities)
+        return record
+
+    def _record(self, out: Any) -> TickRecord:
+        mj, data = self.mj, self.data
+        mujoco.mj_subtreeVel(mj.model, data)
+        tilt = np.empty(2)
+        for j, s in enumerate(SIDES):
+            zaxis = data.site_xmat[mj.sole_site[s]].reshape(3, 3)[:, 2]
+            tilt[j] = math.acos(max(-1.0, min(1.0, float(zaxis[2]))))
+        feet: dict[str, np.ndarray] = {
+            s: np.array(
+                [*data.site_xpos[mj.sole_site[s]][:2], _yaw(data.site_xmat[mj.sole_site[s]])]
+            )
+            for s in SIDES
+        }
+        margin = math.nan
+        loaded = [s for j, s in enumerate(SIDES) if out.normal_force[j] > CONTACT_FORCE]
+        if loaded and np.all(np.isfinite(out.zmp_measured)):
+            # the support polygon of the feet actually in contact (loaded)
+            phase = loaded[0] if len(loaded) == 1 else "double"
+            poly = support_polygon(feet["left"], feet["right"], phase, self.source.sole)
+            margin = signed_distance_inside(out.zmp_measured, poly)
+        fell = data.qpos[2] < 0.6 * self.base_z0 or _tilt(data.qpos[3:7]) > 0.8
+        return TickRecord(
+            t=float(data.time),
+            base_position=data.qpos[:3].copy(),
+            base_quaternion=data.qpos[[4, 5, 6, 3]],
+            com_true=data.subtree_com[0].copy(),
+            com_estimate=out.com_estimate,
+            zmp_measured=out.zmp_measured,
+            cop_contact=contact_cop(mj, data)[0],
+            normal_force=out.normal_force,
+            foot_tilt=tilt,
+            com_ref=out.reference.com,
+            zmp_ref=out.reference.zmp_ref,
+            com_vel_true=data.subtree_linvel[0, :2].copy(),
+            com_vel_estimate=out.com_velocity_estimate,
+            margin=margin,
+            feet=feet,
+            joints=data.qpos[mj.qpos_of_joint],
+            fell=bool(fell),
+        )
+
+    def _advance(self, q_prev: np.ndarray, q_next: np.ndarray, v_next: np.ndarray) -> None:
+        # Cubic Hermite reference over the tick: C1 in position, velocity continuous
+        # from the previous tick's rate to this one's (no torque steps from kd q'_d).
+        mj, data = self.mj, self.data
+        for i in range(1, self.n_sub + 1):
+            q_d, qd_d = _hermite(q_prev, self._v_prev, q_next, v_next, self.dt, i / self.n_sub)
+            data.ctrl[mj.actuator_of_joint] = mj.kp * q_d + mj.kd * qd_d
+            mujoco.mj_step(mj.model, data)
+        self._v_prev = v_next
+
+
+_RECORDED = (
+    "base_position", "base_quaternion", "com_true", "com_estimate", "zmp_measured",
+    "cop_contact", "normal_force", "foot_tilt", "com_ref", "zmp_ref", "com_vel_true",
+    "com_vel_estimate",
+)  # fmt: skip
+
+
+def push_force(pushes: tuple[Push, ...], t: float) -> np.ndarray:
+    """The total push force at time ``t`` [s], world (3,) [N]."""
+    total = np.zeros(3)
+    for p in pushes:
+        if p.time <= t < p.time + p.duration:
+            total += p.force()
+    return total
+
+
 def simulate_source(
     source: TargetSource,
     robot: RobotModel,
@@ -106,112 +267,38 @@ def simulate_source(
 ) -> SimulationLog:
     """Run the targets of ``source`` (a pattern, or the online walker tick by tick) on
     ``robot`` in MuJoCo through ``sensors``; stop early when the robot falls."""
-    sim_cfg = sim_config or SimulationConfig()
-    sensor_cfg = sensors or SensorConfig()
     check_pushes(pushes, float(source.t[-1]))
-    mj = mj or build_mujoco(robot, sim_cfg)
-    m = mj.model
-    dt = source.dt
-    n_sub = round(dt / m.opt.timestep)
-    if n_sub < 1 or abs(n_sub * m.opt.timestep - dt) > 1e-9:
-        raise InvalidParameter(
-            "dt", f"must be a multiple of the physics step {m.opt.timestep:g} s, got {dt:g}"
-        )
-    sensor_model = SensorModel(sensor_cfg, dt)
-    controller = BalanceController(
-        robot, source, foot_sensors(mj), controller_config, sensor_cfg.latency
-    )
-    data = mujoco.MjData(m)
-    q0 = controller.q_ref
-    data.qpos[:3] = q0[:3]
-    data.qpos[3:7] = q0[[6, 3, 4, 5]]  # pinocchio (x, y, z, w) -> MuJoCo (w, x, y, z)
-    data.qpos[mj.qpos_of_joint] = q0[7:]
-    data.ctrl[mj.actuator_of_joint] = mj.servo_control(q0[7:], np.zeros(q0.shape[0] - 7))
-    mujoco.mj_forward(m, data)
-    acts = mj.actuator_of_joint
+    loop = ClosedLoop(source, robot, controller_config, sim_config, mj, sensors)
     K = source.t.shape[0]
-    rec = {name: np.full((K, dim), np.nan) for name, dim in (
-        ("base_position", 3), ("base_quaternion", 4), ("com_true", 3), ("com_estimate", 3),
-        ("zmp_measured", 2), ("cop_contact", 2), ("normal_force", 2), ("foot_tilt", 2),
-        ("com_ref", 2), ("zmp_ref", 2), ("com_vel_true", 2), ("com_vel_estimate", 2),
-    )}  # fmt: skip
-    margin = np.full(K, np.nan)
-    base_z0 = float(data.qpos[2])
-    fell, fall_time = False, None
-    forces = [(p.time, p.time + p.duration, p.force()) for p in pushes]
-    v_prev = np.zeros(q0.shape[0] - 7)
+    rows: list[TickRecord] = []
     start = time.perf_counter()
     render_time = 0.0
-    k_end = K
     for k in range(K):
-        meas = sensor_model.read(read_measurement(mj, data))
-        q_prev = controller.q_ref[7:].copy()
-        out = controller.update(k, meas)
-        t = float(data.time)
-        push = np.zeros(3)
-        for t0, t1, f in forces:
-            if t0 <= t < t1:
-                push += f
-        data.xfrc_applied[mj.base_body, :3] = push
-        rec["base_position"][k] = data.qpos[:3]
-        rec["base_quaternion"][k] = data.qpos[[4, 5, 6, 3]]
-        rec["com_true"][k] = data.subtree_com[0]
-        rec["com_estimate"][k] = out.com_estimate
-        rec["zmp_measured"][k] = out.zmp_measured
-        rec["cop_contact"][k] = contact_cop(mj, data)[0]
-        rec["normal_force"][k] = out.normal_force
-        rec["com_ref"][k] = out.reference.com
-        rec["zmp_ref"][k] = out.reference.zmp_ref
-        mujoco.mj_subtreeVel(m, data)
-        rec["com_vel_true"][k] = data.subtree_linvel[0, :2]
-        rec["com_vel_estimate"][k] = out.com_velocity_estimate
-        for j, s in enumerate(SIDES):
-            zaxis = data.site_xmat[mj.sole_site[s]].reshape(3, 3)[:, 2]
-            rec["foot_tilt"][k, j] = math.acos(max(-1.0, min(1.0, float(zaxis[2]))))
-        feet = {
-            s: np.array(
-                [*data.site_xpos[mj.sole_site[s]][:2], _yaw(data.site_xmat[mj.sole_site[s]])]
-            )
-            for s in SIDES
-        }
-        loaded = [s for j, s in enumerate(SIDES) if out.normal_force[j] > CONTACT_FORCE]
-        if loaded and np.all(np.isfinite(out.zmp_measured)):
-            # the support polygon of the feet actually in contact (loaded)
-            phase = loaded[0] if len(loaded) == 1 else "double"
-            poly = support_polygon(feet["left"], feet["right"], phase, source.sole)
-            margin[k] = signed_distance_inside(out.zmp_measured, poly)
+        record = loop.step(k, push_force(pushes, loop.t))
+        rows.append(record)
         if frame_callback is not None:
             r0 = time.perf_counter()
-            frame_callback(m, data)
+            frame_callback(loop.mj.model, loop.data)
             render_time += time.perf_counter() - r0
         if on_tick is not None:
             on_tick(k, K)
-        tilt = _tilt(data.qpos[3:7])
-        if data.qpos[2] < 0.6 * base_z0 or tilt > 0.8:
-            fell, fall_time = True, t
-            k_end = k + 1
+        if record.fell:
             break
-        # Cubic Hermite reference over the tick: C1 in position, velocity continuous
-        # from the previous tick's rate to this one's (no torque steps from kd q'_d).
-        q_next, v_next = out.joint_targets, out.joint_velocities
-        for i in range(1, n_sub + 1):
-            q_d, qd_d = _hermite(q_prev, v_prev, q_next, v_next, dt, i / n_sub)
-            data.ctrl[acts] = mj.kp * q_d + mj.kd * qd_d
-            mujoco.mj_step(m, data)
-        v_prev = v_next
     wall = time.perf_counter() - start - render_time  # rendering is not the closed loop
-    sl = slice(0, k_end)
-    com_ref = rec.pop("com_ref")
+    n = len(rows)
+    arrays = {name: np.array([getattr(r, name) for r in rows]) for name in _RECORDED}
+    com_ref = arrays.pop("com_ref")
+    last = rows[-1]
     return SimulationLog(
-        t=source.t[sl],
-        com_ref=np.column_stack([com_ref[sl], np.full(k_end, source.com_height)]),
-        inside_margin=margin[sl],
-        fell=fell,
-        fall_time=fall_time,
+        t=source.t[:n],
+        com_ref=np.column_stack([com_ref, np.full(n, source.com_height)]),
+        inside_margin=np.array([r.margin for r in rows]),
+        fell=last.fell,
+        fall_time=last.t if last.fell else None,
         wall_time=wall,
         pushes=tuple(pushes),
-        sensors=sensor_cfg,
-        **{name: arr[sl] for name, arr in rec.items()},
+        sensors=loop.sensor_config,
+        **arrays,
     )
 
 
