@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from zmpwalk.kinematics.joint_trajectory import JointTrajectory
     from zmpwalk.online.rollout import OnlineRollout
     from zmpwalk.robots.model import RobotModel
-    from zmpwalk.simulation.mujoco_model import SimulationConfig
+    from zmpwalk.simulation.mujoco_model import MujocoRobot, SimulationConfig
     from zmpwalk.simulation.sensors import SensorConfig
 
 
@@ -215,8 +215,13 @@ def simulate_run(
     robot: RobotModel,
     on_stage: Stage = _quiet,
     on_tick: Tick = _quiet,
+    mj: MujocoRobot | None = None,
 ) -> SimulatedRun:
     """Plan ``source`` on ``robot`` and run it in MuJoCo with the balance controller.
+
+    ``mj``: a MuJoCo model of ``robot`` to simulate instead of the one built from
+    ``settings.simulation`` (e.g. with varied masses: the controller keeps the nominal
+    model).
 
     An online walk runs live: the walker is ticked by the closed loop and replans from
     the estimated state (``settings.recovery``). So does a stand (a plan of two
@@ -231,7 +236,7 @@ def simulate_run(
     from zmpwalk.simulation.mujoco_model import build_mujoco
 
     on_stage("simulation")
-    mj = build_mujoco(robot, settings.simulation)
+    mj = mj or build_mujoco(robot, settings.simulation)
     recorder, why = None, "video off"
     if settings.video:
         from zmpwalk.simulation.video import make_recorder
