@@ -110,10 +110,15 @@ def test_one_push_is_one_push_not_one_pushes(tmp_path) -> None:
 
 
 def test_a_step_at_the_length_limit_plans(tmp_path) -> None:
-    result = CliRunner().invoke(
-        app, ["plan", "--steps", "2", "--step-length", "0.4", "--out", str(tmp_path)]
-    )
-    assert result.exit_code == 0, result.output
+    from zmpwalk.robots import load_description
+
+    limit = load_description("bundled").max_step_length
+    runner = CliRunner()
+    args = ["plan", "--steps", "2", "--out", str(tmp_path)]
+    assert runner.invoke(app, [*args, "--step-length", f"{limit}"]).exit_code == 0
+    refused = runner.invoke(app, [*args, "--step-length", f"{limit + 0.001}"])
+    assert refused.exit_code == 2
+    assert "max_step_length" in refused.output
 
 
 def test_plan_without_robot_equals_the_bundled_robots_pattern(tmp_path) -> None:

@@ -89,7 +89,10 @@ def test_a_command_beyond_the_step_limits_is_refused_with_the_maximum(tmp_path) 
     result = CliRunner().invoke(app, ["plan", "--velocity", "2,0,0", "--out", str(tmp_path / "o")])
     assert result.exit_code == 2
     assert "--velocity" in result.output
-    assert "0.5" in result.output  # vx_max = max_step_length / step period = 0.4 / 0.8 m/s
+    from zmpwalk.robots import load_description
+
+    vx_max = load_description("bundled").max_step_length / (0.7 + 0.1)  # per step period
+    assert f"{vx_max:.3g}" in result.output.replace("\n", "")
 
 
 def test_qp_controller_on_a_fixed_plan(tmp_path) -> None:

@@ -58,7 +58,8 @@ def test_model_generated_from_urdf(bundled, mj) -> None:
     assert m.opt.timestep == pytest.approx(0.001)
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     total = float(np.sum(m.body_mass))
-    assert total == pytest.approx(bundled.mass, rel=1e-9)
+    # MuJoCo bounds each massless link (sole, sensor frames) at 0.1 g: 5 of them here
+    assert total == pytest.approx(bundled.mass, abs=1e-3)
     for side in ("left", "right"):
         g = mj.sole_geom[side]
         shape = bundled.description.soles[side].shape

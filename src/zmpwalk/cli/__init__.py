@@ -18,6 +18,7 @@ from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
 from zmpwalk.cli.options import flag_of
 from zmpwalk.exceptions import InvalidParameter, ZmpwalkError
+from zmpwalk.sweep.command import sweep as sweep_command
 
 __all__ = ["app", "main"]
 
@@ -51,9 +52,14 @@ def app() -> None:
 
 for _command in (
     commands.plan, commands.walk, commands.stand, commands.plot, commands.report, commands.view,
+    commands.robot_init, commands.robot_check, sweep_command,
 ):  # fmt: skip
     assert _command.callback is not None
     _command.callback = user_errors(_command.callback)
+for _command in (
+    commands.plan, commands.walk, commands.stand, commands.plot, commands.report, commands.view,
+    commands.robot, sweep_command,
+):  # fmt: skip
     app.add_command(_command)
 
 

@@ -54,7 +54,9 @@ def plan(
 
     robot = _load_robot(robot_name) if robot_name else None
     desc = robot.description if robot else cli_settings.robot_description(None)
-    source = cli_settings.walk_source(values, footsteps, standing, velocity, commands, duration)
+    source = cli_settings.walk_source(
+        values, footsteps, standing, velocity, commands, duration, desc
+    )
     cfg = cli_settings.pattern_config(values, controller, desc)
     with ResultSet(out_dir) as results, stage_progress() as progress:
         planned = plan_run(source, cfg, robot, values["multibody_correction"], progress.stage)
@@ -106,6 +108,7 @@ def _draw(results: ResultSet) -> None:
     *cli_settings.CONTROLLER,
     *cli_settings.STABILIZER,
     *cli_settings.PHYSICS,
+    *cli_settings.SENSORS,
     *cli_settings.PUSHES,
 )
 @cli_settings.footsteps_option
@@ -114,6 +117,7 @@ def _draw(results: ResultSet) -> None:
 @cli_settings.commands_option
 @cli_settings.duration_option
 @cli_settings.controller_option
+@cli_settings.ft_noise_option
 @cli_settings.dance_option
 @cli_settings.robot_option("bundled")
 @cli_settings.report_option
@@ -127,6 +131,7 @@ def walk(
     commands: Path | None,
     duration: float | None,
     controller: str,
+    ft_noise: str | None,
     dance: bool,
     robot_name: str,
     report: bool,
@@ -136,9 +141,13 @@ def walk(
     """Plan, resolve and walk in MuJoCo with the stabilizer (trajectory, joints, sim.csv, summary, walk.png, video)."""
     check_out_dir(out_dir)
     robot = _load_robot(robot_name)
-    source = cli_settings.walk_source(values, footsteps, standing, velocity, commands, duration)
-    cfg = cli_settings.pattern_config(values, controller, robot.description)
-    run_settings = cli_settings.run_settings(values, cfg, dance, values["multibody_correction"])
+    desc = robot.description
+    source = cli_settings.walk_source(
+        values, footsteps, standing, velocity, commands, duration, desc
+    )
+    cfg = cli_settings.pattern_config(values, controller, desc)
+    multibody = values["multibody_correction"]
+    run_settings = cli_settings.run_settings(values, cfg, desc, dance, multibody, ft_noise)
     _simulate("walk", source, run_settings, robot, out_dir, report, video_format)
 
 
@@ -149,12 +158,14 @@ _STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
 @click.command(cls=GroupedCommand)
 @with_options(
     *_STAND_WIDTH, *_STAND_PATTERN, *cli_settings.STABILIZER, *cli_settings.PHYSICS,
+    *cli_settings.SENSORS,
     *cli_settings.PUSHES,
 )  # fmt: skip
 @option(
     "--duration", group="walk", type=float, default=5.0, show_default=True,
     sets=("duration",), help="standing time [s] (> 0)",
 )  # fmt: skip
+@cli_settings.ft_noise_option
 @cli_settings.dance_option
 @cli_settings.robot_option("bundled")
 @cli_settings.report_option
@@ -163,6 +174,7 @@ _STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
 def stand(
     values: Values,
     duration: float,
+    ft_noise: str | None,
     dance: bool,
     robot_name: str,
     report: bool,
@@ -176,9 +188,9 @@ def stand(
     if not duration > 0 or duration != duration:
         raise InvalidParameter("duration", f"must be > 0 s, got {duration!r}")
     robot = _load_robot(robot_name)
-    footstep_plan = standing_plan(values["step_width"], duration)
+    footstep_plan = standing_plan(values["step_width"] or robot.description.step_width, duration)
     cfg = cli_settings.pattern_config(values, "preview", robot.description)
-    settings = cli_settings.run_settings(values, cfg, dance)
+    settings = cli_settings.run_settings(values, cfg, robot.description, dance, False, ft_noise)
     _simulate("stand", footstep_plan, settings, robot, out_dir, report, video_format)
 
 
@@ -289,3 +301,49 @@ def _check_run_dir(run_dir: Path) -> None:
 
     if not (run_dir / "summary.json").is_file():
         raise InvalidParameter("run_dir", f"{run_dir} holds no summary.json of a zmpwalk run")
+
+
+@click.group()
+def robot() -> None:
+    """Describe a robot for zmpwalk: write a description from a URDF, check one."""
+
+
+@robot.command("init")
+@click.argument("urdf", type=click.Path(path_type=Path))
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="description YAML to write (default: print it)",
+)
+@click.option(
+    "--package-dir",
+    "package_dirs",
+    multiple=True,
+    type=click.Path(path_type=Path),
+    help="a folder holding ROS packages, for package:// paths (repeat for several)",
+)
+def robot_init(urdf: Path, out: Path | None, package_dirs: tuple[Path, ...]) -> None:
+    """Write a commented description of URDF that walks as it is (or says what it needs)."""
+    from zmpwalk.cli.console import err_console
+    from zmpwalk.robots.init import init_description, write_description
+
+    if out is None:
+        result = init_description(urdf, package_dirs)
+        click.echo(result.text, nl=False)
+    else:
+        result = write_description(urdf, out, package_dirs)
+        click.echo(f"  wrote {out}")
+    for note in result.notes:
+        err_console.print(f"note: {note}")
+
+
+@robot.command("check")
+@click.argument("description", type=str)
+@click.option("--full", is_flag=True, help="list every frame and joint")
+def robot_check(description: str, full: bool) -> None:
+    """Print a robot's mass, size, frames by kind, joint limits and warnings."""
+    from zmpwalk.robots.check import check_robot
+
+    click.echo(check_robot(description, full=full).text)

@@ -19,7 +19,7 @@ import click
 from zmpwalk.config import default_of, field_param
 from zmpwalk.exceptions import InvalidParameter
 
-GROUPS = ("walk", "pattern", "controller", "robot", "simulation", "pushes", "output")
+GROUPS = ("walk", "pattern", "controller", "robot", "simulation", "sensors", "pushes", "output")
 """the help's option groups, in this order"""
 
 _FLAGS: dict[tuple[type | None, str], str] = {}

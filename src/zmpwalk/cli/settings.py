@@ -18,9 +18,9 @@ from zmpwalk.balance.stabilizer import StabilizerGains
 from zmpwalk.cli.options import FieldOption, Values, option
 from zmpwalk.config import params
 from zmpwalk.exceptions import InvalidParameter
-from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
+from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepLimits, StepTiming, load_plan
 from zmpwalk.online.commands import CommandSchedule, load_commands
-from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig
+from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig
 from zmpwalk.online.source import OnlineWalk
 from zmpwalk.pattern import CONTROLLERS, TRACKERS, PatternConfig
 from zmpwalk.pipeline import RunSettings
@@ -28,6 +28,7 @@ from zmpwalk.reference.gait import GaitConfig
 from zmpwalk.robots.description import RobotDescription, load_description
 from zmpwalk.simulation.log import Push
 from zmpwalk.simulation.mujoco_model import SimulationConfig
+from zmpwalk.simulation.sensors import SensorConfig
 from zmpwalk.tracking.mpc import MpcConfig
 from zmpwalk.tracking.preview import PreviewConfig
 
@@ -35,8 +36,8 @@ ROBOT_DEFAULT = "the robot's"
 
 WALK = (
     FieldOption(StandardWalk, "steps", "walk"),
-    FieldOption(StandardWalk, "step_length", "walk"),
-    FieldOption(StandardWalk, "step_width", "walk"),
+    FieldOption(StandardWalk, "step_length", "walk", default=None, default_text=ROBOT_DEFAULT),
+    FieldOption(StandardWalk, "step_width", "walk", default=None, default_text=ROBOT_DEFAULT),
     FieldOption(StandardWalk, "turn", "walk"),
     FieldOption(StandardWalk, "sideways", "walk"),
     FieldOption(StepTiming, "single_support", "walk"),
@@ -72,10 +73,17 @@ STABILIZER = (
 )
 PHYSICS = tuple(
     FieldOption(
-        SimulationConfig, f.name, "simulation", prefix="servo-" if f.name in ("kp", "kd") else ""
+        SimulationConfig, f.name, "simulation", prefix="servo-", default=None,
+        default_text=ROBOT_DEFAULT,
     )
+    if f.name in ("kp", "kd")
+    else FieldOption(SimulationConfig, f.name, "simulation")
     for f, p in params(SimulationConfig)
     if p.cli
+)  # fmt: skip
+SENSORS = (
+    *(FieldOption(SensorConfig, f.name, "sensors") for f, p in params(SensorConfig) if p.cli),
+    FieldOption(RecoveryConfig, "stepping", "simulation"),
 )
 PUSHES = (
     FieldOption(Push, "time", "pushes", multiple=True),
@@ -109,6 +117,11 @@ commands_option = option(
 duration_option = option(
     "--duration", group="walk", type=float, default=None, sets=("duration",),
     help="length of an online walk [s] (> 0)  [default: 10 with --velocity or --commands]",
+)  # fmt: skip
+ft_noise_option = option(
+    "--ft-noise", "ft_noise", group="sensors", type=str, default=None,
+    sets=("ft_force_noise", "ft_torque_noise"),
+    help="ankle F/T noise per axis N,NM [N, N m] (white, per tick)",
 )  # fmt: skip
 dance_option = option(
     "--dance", "dance", group="simulation", is_flag=True, sets=("arm_motion",),
@@ -151,6 +164,7 @@ def walk_source(
     velocity: str | None,
     commands: Path | None,
     duration: float | None,
+    robot: RobotDescription,
 ) -> FootstepPlan | OnlineWalk:
     """A footstep plan, or an online walk under ``--velocity`` / ``--commands``."""
     if velocity is None and commands is None:
@@ -158,7 +172,7 @@ def walk_source(
             raise InvalidParameter(
                 "duration", "sets the length of an online walk: add --velocity or --commands"
             )
-        return footstep_plan(values, footsteps, standing)
+        return footstep_plan(values, footsteps, standing, robot)
     if velocity is not None and commands is not None:
         raise InvalidParameter("commands", "give --velocity or --commands, not both")
     if footsteps is not None:
@@ -169,7 +183,7 @@ def walk_source(
     timing = StepTiming(**values.of(StepTiming, WALK))
     qp = QpMpcConfig(
         **{k: v for k, v in values.of(FixedPlanConfig, CONTROLLER).items() if k in ONLINE_SHARED},
-        step_width=values["step_width"],
+        step_width=values["step_width"] or robot.step_width,
     )
     return OnlineWalk(schedule, 10.0 if duration is None else duration, qp, timing)
 
@@ -183,14 +197,18 @@ def _constant(text: str) -> CommandSchedule:
     return CommandSchedule.constant(vx, vy, wz)
 
 
-def footstep_plan(values: Values, footsteps: Path | None, standing: float) -> FootstepPlan:
-    """The plan: from a file, else from the walk options."""
+def footstep_plan(
+    values: Values, footsteps: Path | None, standing: float, robot: RobotDescription
+) -> FootstepPlan:
+    """The plan: from a file, else from the walk options (step size: the robot's by default)."""
     if footsteps is not None:
         return load_plan(footsteps)
     timing = StepTiming(
         **values.of(StepTiming, WALK), initial_standing=standing, final_standing=standing
     )
-    return StandardWalk(**values.of(StandardWalk, WALK)).plan(timing)
+    walk: dict[str, Any] = {"step_length": robot.step_length, "step_width": robot.step_width}
+    walk.update(values.of(StandardWalk, WALK))
+    return StandardWalk(**walk).plan(timing)
 
 
 def pattern_config(values: Values, controller: str, robot: RobotDescription) -> PatternConfig:
@@ -203,6 +221,7 @@ def pattern_config(values: Values, controller: str, robot: RobotDescription) -> 
         gait=GaitConfig(**values.of(GaitConfig, PATTERN)),
         tracker=tracker_cls(**values.of(tracker_cls, CONTROLLER)),
         sole=robot.soles["left"].shape,
+        limits=StepLimits(max_step_length=robot.max_step_length),
     )
 
 
@@ -225,14 +244,32 @@ def pushes(values: Values) -> tuple[Push, ...]:
     )
 
 
+def _ft_noise(text: str | None) -> dict[str, Any]:
+    """``--ft-noise N,NM`` as SensorConfig's force and moment noise."""
+    if text is None:
+        return {}
+    try:
+        force, torque = (float(p) for p in text.split(","))
+    except ValueError:
+        raise InvalidParameter(
+            "ft_force_noise", f"expected N,NM (two numbers), got {text!r}"
+        ) from None
+    return {"ft_force_noise": force, "ft_torque_noise": torque}
+
+
 def _count(n: int, word: str) -> str:
     return f"{n} {word}" + ("" if n == 1 else "es" if word.endswith("sh") else "s")
 
 
 def run_settings(
-    values: Values, pattern: PatternConfig, dance: bool, multibody: bool = False
+    values: Values,
+    pattern: PatternConfig,
+    robot: RobotDescription,
+    dance: bool,
+    multibody: bool = False,
+    ft_noise: str | None = None,
 ) -> RunSettings:
-    """The settings of a walk or stand."""
+    """The settings of a walk or stand (servo gains: the robot's by default)."""
     controller = ControllerConfig(
         stabilizer=values["stabilizer"],
         gains=StabilizerGains(**values.of(StabilizerGains, STABILIZER)),
@@ -242,7 +279,11 @@ def run_settings(
     return RunSettings(
         pattern=pattern,
         controller=controller,
-        simulation=SimulationConfig(**values.of(SimulationConfig, PHYSICS)),
+        simulation=SimulationConfig(
+            **{"kp": robot.servo_kp, "kd": robot.servo_kd, **values.of(SimulationConfig, PHYSICS)}
+        ),
+        sensors=SensorConfig(**values.of(SensorConfig, SENSORS), **_ft_noise(ft_noise)),
+        recovery=RecoveryConfig(**values.of(RecoveryConfig, SENSORS)),
         pushes=pushes(values),
         multibody_correction=multibody,
         video=values["video"],

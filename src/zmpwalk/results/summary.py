@@ -216,6 +216,10 @@ class RunSummary:
     """the pushes applied (time, impulse, direction, duration)"""
     online: OnlineSummary | None = None
     """the online walker's figures, for a walk under a velocity command"""
+    sensors: dict[str, Any] | None = None
+    """the simulated sensors' noise, latency and seed"""
+    recovery: dict[str, Any] | None = None
+    """recovery steps taken (time, side, landing pose), capture-point excursion"""
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = to_json_dict(self)
@@ -264,6 +268,8 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
         standing=standing_summary(run.log, simulation.pushes) if command == "stand" else None,
         pushes=[dataclasses.asdict(p) for p in s.pushes],
         online=online_summary(run.planned.online) if run.planned.online else None,
+        sensors=dataclasses.asdict(s.sensors),
+        recovery=run.recovery.as_dict() if getattr(run, "recovery", None) else None,
     )
 
 
