@@ -52,13 +52,13 @@ def app() -> None:
 
 for _command in (
     commands.plan, commands.walk, commands.stand, commands.plot, commands.report, commands.view,
-    commands.robot_init, commands.robot_check, sweep_command,
+    commands.robot_init, commands.robot_check, sweep_command, commands.drive,
 ):  # fmt: skip
     assert _command.callback is not None
     _command.callback = user_errors(_command.callback)
 for _command in (
     commands.plan, commands.walk, commands.stand, commands.plot, commands.report, commands.view,
-    commands.robot, sweep_command,
+    commands.robot, sweep_command, commands.drive,
 ):  # fmt: skip
     app.add_command(_command)
 

@@ -347,3 +347,65 @@ def robot_check(description: str, full: bool) -> None:
     from zmpwalk.robots.check import check_robot
 
     click.echo(check_robot(description, full=full).text)
+
+
+_DRIVE_OPTIONS = tuple(o for o in cli_settings.STABILIZER if o.name != "video")
+
+
+@click.command(cls=GroupedCommand)
+@with_options(*_DRIVE_OPTIONS, *cli_settings.PHYSICS, *cli_settings.SENSORS)
+@cli_settings.ft_noise_option
+@cli_settings.robot_option("bundled")
+@option(
+    "--viewer", "viewer", group="output", type=click.Choice(["browser", "mujoco"]),
+    default="browser", show_default=True,
+    help="browser: the viser viewer with controls; mujoco: MuJoCo's passive viewer (a desktop)",
+)  # fmt: skip
+@option(
+    "--port", group="output", type=int, default=0, show_default=True, help="port (0: a free one)"
+)
+@option(
+    "--host", group="output", default="127.0.0.1", show_default=True,
+    help="address to serve on (127.0.0.1: this machine only)",
+)  # fmt: skip
+@option("--no-browser", group="output", is_flag=True, help="do not open a browser (servers)")
+def drive(
+    values: Values,
+    ft_noise: str | None,
+    robot_name: str,
+    viewer: str,
+    port: int,
+    host: str,
+    no_browser: bool,
+) -> None:
+    """Walk the robot live in real time: set the velocity, push it, reset it after a fall."""
+    robot = _load_robot(robot_name)
+    desc = robot.description
+    values.setdefault("video", False)
+    for key in ("push_time", "push_impulse", "push_direction"):
+        values.setdefault(key, ())
+    values.setdefault("push_duration", 0.1)
+    values.setdefault("multibody_correction", False)
+    cfg = cli_settings.pattern_config(values, "preview", desc)
+    settings = cli_settings.run_settings(values, cfg, desc, False, False, ft_noise)
+    try:
+        from zmpwalk.viewer.live import Drive, LiveRun, drive_in_mujoco
+    except ImportError as err:
+        from zmpwalk.exceptions import ZmpwalkError
+
+        raise ZmpwalkError(
+            f"drive: needs the viewer extra ({err.name} is missing): pip install 'zmpwalk[viewer]'"
+        ) from None
+    if viewer == "mujoco":
+        drive_in_mujoco(LiveRun(robot, settings))
+        return
+    live = Drive(robot, settings, port=port, host=host)
+    click.echo(f"drive at {live.url} (Ctrl-C to stop)")
+    if not no_browser:
+        import webbrowser
+
+        webbrowser.open(live.url)
+    try:
+        live.run()
+    finally:
+        live.close()
