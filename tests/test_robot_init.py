@@ -248,3 +248,21 @@ def test_init_asks_for_what_it_cannot_decide(tmp_path: Path) -> None:
     assert result.description is None
     assert any("ASK: the left leg has 5 joints; zmpwalk needs six" in n for n in result.notes)
     assert "# NOTE: ASK: the left leg has 5 joints" in result.text
+
+
+def test_an_imu_on_a_moving_link_is_left_out_by_init_and_refused_at_load(tmp_path: Path) -> None:
+    """The estimator takes the IMU's mounting as its placement in the root link: an IMU
+    behind a joint (iCub's, on the chest) would turn the estimated base."""
+
+    def imu_on_head(root: ET.Element) -> None:
+        joint = next(j for j in root.findall("joint") if j.get("name") == "imu_joint")
+        joint.find("parent").set("link", "head")  # type: ignore[union-attr]
+
+    urdf = _edited_urdf(tmp_path, imu_on_head)
+    result = init_description(urdf)
+    assert result.description is not None and result.description.imu_frame is None
+    assert any("'imu' moves with joint 'torso_yaw'" in n for n in result.notes)
+    with pytest.raises(
+        RobotDescriptionError, match=r"imu_frame: 'imu' moves with joint 'torso_yaw'"
+    ):
+        RobotModel(load_description(_description(tmp_path, urdf)))

@@ -13,7 +13,8 @@ joint at 0, the legs straight) and decides:
   the root link's x, y axes), on that bottom plane, axes those of the root link;
 - **arms**: position tasks on the two leaf chains reaching furthest to each side,
   their first four joints after the branch (shoulder, elbow), ending at the leaf link;
-- **base**: the root link; **IMU**: a frame whose name holds "imu", if any;
+- **base**: the root link; **IMU**: a frame whose name holds "imu" fixed to the
+  root link, if any (one on a moving link is noted and left out);
   **ankle F/T frame**: a frame of the foot named with "ft", else the foot link;
 - **nominal posture, com_height, step width and lengths, servo gains**:
   :func:`zmpwalk.robots.derive.derive_missing` (bent-knee posture inside the
@@ -236,8 +237,22 @@ def _arms(m: pin.Model, d: pin.Data, legs: set[str]) -> dict[str, tuple[list[str
     return out
 
 
-def _imu(m: pin.Model) -> str | None:
-    names = [(f.type != pin.FrameType.BODY, f.name) for f in m.frames if "imu" in f.name.lower()]
+def _imu(m: pin.Model, notes: list[str]) -> str | None:
+    """A frame named with "imu" fixed to the root link (link frames first), if any.
+
+    The estimator takes the IMU's mounting as its placement in the root link: an IMU
+    frame on a moving link (iCub's on the chest, after the torso joints) is noted
+    and left out (the IMU is then simulated at the base).
+    """
+    imus = [f for f in m.frames if "imu" in f.name.lower()]
+    names = [(f.type != pin.FrameType.BODY, f.name) for f in imus if f.parentJoint == 1]
+    moving = sorted(f.name for f in imus if f.parentJoint != 1)
+    if moving and not names:
+        joint = m.names[m.frames[m.getFrameId(moving[0])].parentJoint]
+        notes.append(
+            f"the IMU frame {moving[0]!r} moves with joint {joint!r}, not fixed to the root "
+            "link: left out, the IMU is simulated at the base frame"
+        )
     return min(names)[1] if names else None
 
 
@@ -319,7 +334,7 @@ def init_description(
         com_height=math.nan,
         soles=soles,
         limbs=tuple(limbs),
-        imu_frame=_imu(m),
+        imu_frame=_imu(m, notes),
         package_dirs=dirs,
     )
     loaded: RobotDescription | None = None
@@ -393,7 +408,9 @@ def _yaml(
     if desc.imu_frame:
         lines.append(f"imu_frame: {desc.imu_frame}")
     else:
-        lines.append("# imu_frame: none found; the IMU is simulated at the base frame")
+        lines.append(
+            "# imu_frame: none fixed to the root link; the IMU is simulated at the base frame"
+        )
     if complete:
         lines += [
             f"com_height: {desc.com_height:g}         # CoM above the soles in the nominal posture",

@@ -110,6 +110,14 @@ class RobotModel:
         self.imu_frame_id = (
             frame_id(description.imu_frame, "imu_frame") if description.imu_frame else None
         )
+        if self.imu_frame_id is not None and m.frames[self.imu_frame_id].parentJoint != 1:
+            # the estimator reads the IMU's mounting as its placement in the root link
+            joint = m.names[m.frames[self.imu_frame_id].parentJoint]
+            raise RobotDescriptionError(
+                f"imu_frame: {description.imu_frame!r} moves with joint {joint!r}; it must be "
+                f"fixed to the base frame {description.base_frame!r} (omit it: the IMU is then "
+                "simulated at the base)"
+            )
         for side in description.soles:
             if description.leg(side).task != "pose":
                 raise RobotDescriptionError(f"limbs: the {side} leg's task must be 'pose'")
