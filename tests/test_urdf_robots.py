@@ -2,11 +2,13 @@
 
 Each robot's description is written by :func:`write_description` from the URDF
 alone (unedited, package:// meshes, Collada converted) and walks four steps of its
-own default length (docs/robots.md gives the ten-step figures).
+own default length (docs/robots.md gives the ten-step figures); simple_humanoid's
+limits admit no walk and it is refused.
 """
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -39,11 +41,11 @@ def _erd() -> Path:
     return example_robot_data_dir()
 
 
-def _walk(robot: RobotModel, steps: int = 4):
+def _walk(robot: RobotModel, steps: int = 4, length: float | None = None):
     from zmpwalk.simulation.mujoco_model import SimulationConfig
 
     d = robot.description
-    plan = straight(steps, d.step_length, d.step_width)
+    plan = straight(steps, d.step_length if length is None else length, d.step_width)
     settings = RunSettings(
         pattern=PatternConfig(com_height=d.com_height, sole=d.soles["left"].shape),
         simulation=SimulationConfig(kp=d.servo_kp, kd=d.servo_kd),
@@ -68,28 +70,82 @@ def test_init_description_walks(name: str, tmp_path: Path) -> None:
     assert np.mean(inside >= 0.0) > 0.9
 
 
-def test_icub_plans_but_its_mujoco_walk_is_not_solved(tmp_path: Path) -> None:
-    """iCub's description plans within its limits; in MuJoCo it falls while standing
-    (known: the URDF's right leg has zero inertias; not solved here)."""
+def test_icub_walks_from_init_with_the_imu_left_out(tmp_path: Path) -> None:
+    """iCub's IMU frame is on the chest (after the torso joints): init leaves it out
+    (read as a root-link IMU it turned the estimated base by a half turn and iCub fell
+    while standing); its knees point along -x of base_link, which init notes. It walks
+    forwards and backwards."""
     result = write_description(_erd() / URDFS["icub"], tmp_path / "icub.yaml")
     assert result.description is not None
+    assert result.description.imu_frame is None
+    assert any("'imu_frame' moves with joint 'torso_yaw'" in n for n in result.notes)
+    assert any("knees point along -x of 'base_link'" in n for n in result.notes)
     assert any("wider (y) than long (x)" in n for n in result.notes)  # turned foot meshes
     robot = RobotModel(load_description(tmp_path / "icub.yaml"))
-    d = robot.description
-    cfg = PatternConfig(com_height=d.com_height, sole=d.soles["left"].shape)
-    traj = resolve_pattern(generate_pattern(straight(2, d.step_length, d.step_width), cfg), robot)
-    assert traj.errors.joint_limit_violation == 0.0
+    m, d = robot.model, robot.data
+    robot.update(robot.q_nominal)
+    knee = d.oMi[m.getJointId("l_knee")].translation[0]
+    ankle = d.oMi[m.getJointId("l_ankle_pitch")].translation[0]
+    assert knee < ankle - 0.05  # pinocchio FK: the bent knee lies on the root's -x side
+    # the chest IMU frame's placement in its parent joint (what the estimator read as
+    # its mounting on the root link) is a half turn from its true orientation in the
+    # root link (pinocchio FK at q = 0): the estimated up was the base's y
+    import pinocchio as pin
+
+    q0 = pin.neutral(m)
+    pin.framesForwardKinematics(m, d, q0)
+    fid = m.getFrameId("imu_frame")
+    error = m.frames[fid].placement.rotation.T @ d.oMf[fid].rotation
+    assert abs(np.linalg.norm(pin.log3(error)) - np.pi) < 1e-3
+    for length in (robot.description.step_length, -robot.description.step_length):
+        run = _walk(robot, length=length)
+        assert not run.log.fell
+        assert run.planned.joints is not None
+        assert run.planned.joints.errors.joint_limit_violation == 0.0
+        inside = run.log.inside_margin[np.isfinite(run.log.inside_margin)]
+        assert np.mean(inside >= 0.0) > 0.95
+        walked = run.log.com_true[-1, 0] - run.log.com_true[0, 0]
+        assert abs(walked - 4 * length) < 0.3 * abs(length)
 
 
-def test_simple_humanoid_is_refused_naming_the_knee(tmp_path: Path) -> None:
-    """Its URDF limits forbid a bent right knee with a level foot: init asks, load refuses."""
+def _planar_sole_x(robot_model, data, joints, hip_pitch: float, knee: float) -> tuple[float, float]:
+    """Sole x ahead of the hip and the level-sole ankle pitch (hip roll, yaw 0): pinocchio FK."""
+    import pinocchio as pin
+
+    q = pin.neutral(robot_model)
+    ankle = -(hip_pitch + knee)  # parallel y axes: the pitches of a level sole sum to 0
+    for j, v in zip(joints, (0.0, hip_pitch, 0.0, knee, ankle, 0.0), strict=True):
+        q[robot_model.joints[robot_model.getJointId(j)].idx_q] = v
+    pin.framesForwardKinematics(robot_model, data, q)
+    sole = data.oMf[robot_model.getFrameId("r_ankle")].translation
+    hip = data.oMi[robot_model.getJointId(joints[0])].translation
+    return float(sole[0] - hip[0]), ankle
+
+
+def test_simple_humanoid_is_refused_naming_the_knee_and_the_ankle(tmp_path: Path) -> None:
+    """Its URDF's right knee and right ankle pitch both allow only >= 0 about +y: a level
+    right sole under the hip needs the ankle < 0 (pinocchio FK here), so init asks and
+    load refuses; the message names the ankle value."""
+    import pinocchio as pin
+
     path = tmp_path / "simple.yaml"
     result = write_description(_erd() / URDFS["simple_humanoid"], path)
     assert result.description is None
-    assert any(
-        "ASK: nominal_posture: no bent-knee posture of the right leg" in n for n in result.notes
-    )
     assert any("has no collision geometry" in n for n in result.notes)
+    ask = next(n for n in result.notes if "no bent-knee posture of the right leg" in n)
+    found = re.search(r"'RLEG_ANKLE_P' at (-?[0-9.]+) rad, below its lower limit 0", ask)
+    assert found, ask
+    model = pin.buildModelFromUrdf(str(_erd() / URDFS["simple_humanoid"]))
+    data = model.createData()
+    joints = [f"RLEG_{n}" for n in ("HIP_R", "HIP_P", "HIP_Y", "KNEE", "ANKLE_P", "ANKLE_R")]
+    lo, hi = -0.5, 0.5  # the hip pitch that puts the sole under the hip, knee 0.4 rad
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        x, _ = _planar_sole_x(model, data, joints, mid, 0.4)
+        lo, hi = (mid, hi) if x > 0 else (lo, mid)  # x falls as the hip pitch grows
+    x, ankle = _planar_sole_x(model, data, joints, lo, 0.4)
+    assert abs(x) < 1e-9 and ankle < 0.0
+    assert abs(ankle - float(found.group(1))) < 0.01
     with pytest.raises(RobotDescriptionError, match=r"right leg .*'RLEG_KNEE' in \[0, 2\.618\]"):
         load_description(path)
 

@@ -134,6 +134,7 @@ def bent_knee_posture(
         k = g.joints.index(g.knee)
         axes = [_joint_axis_and_origin(robot, qs, j)[0] for j in g.joints]
         found = None
+        why = ""
         for bend in (knee_bend, 0.6, 0.4) if smaller else (knee_bend,):
             drop = g.length * (1.0 - math.cos(0.5 * bend))
             target = pin.SE3(stretched.rotation, stretched.translation + np.array([0, 0, drop]))
@@ -152,6 +153,7 @@ def bent_knee_posture(
             for i, a in enumerate(axes):  # hip and ankle pitch share the bend
                 if i != k and abs(a[1]) > 0.9:
                     x0[i] = -0.5 * g.knee_sign * bend * float(np.sign(a[1] * axes[k][1]))
+            free_x0 = x0.copy()
             x0 = np.clip(x0, blo + 1e-9, bhi - 1e-9)
 
             def residual(
@@ -170,16 +172,38 @@ def bent_knee_posture(
             if np.linalg.norm(sol.fun) < 1e-8:
                 found = sol.x
                 break
+            # the same posture with only the knee bounded: which limits forbid it
+            flo, fhi = np.full(len(iq), -math.pi), np.full(len(iq), math.pi)
+            flo[k], fhi[k] = klo, khi
+            free = least_squares(
+                residual, np.clip(free_x0, flo + 1e-9, fhi - 1e-9), bounds=(flo, fhi),
+                xtol=1e-14, ftol=1e-14, gtol=1e-14,
+            )  # fmt: skip
+            if np.linalg.norm(free.fun) < 1e-8:
+                why = _beyond_limits(m, g.joints, iq, free.x, bend)
         if found is None:
             iqk = iq[k]
             raise RobotDescriptionError(
                 f"nominal_posture: no bent-knee posture of the {side} leg inside its joint limits "
-                f"(knee {g.knee!r} in [{m.lowerPositionLimit[iqk]:g}, {m.upperPositionLimit[iqk]:g}] rad); "
-                "give nominal_posture"
+                f"(knee {g.knee!r} in [{m.lowerPositionLimit[iqk]:g}, {m.upperPositionLimit[iqk]:g}] rad"
+                f"{why}); give nominal_posture"
             )
         for j, x in zip(g.joints, found, strict=True):
             out[j] = float(x)
     return out
+
+
+def _beyond_limits(
+    m: pin.Model, joints: tuple[str, ...], iq: list[int], x: np.ndarray, bend: float
+) -> str:
+    """Which joints a level sole with the knee bent ``bend`` puts beyond their URDF limits."""
+    out = []
+    for j, i, v in zip(joints, iq, x, strict=True):
+        lo, hi = m.lowerPositionLimit[i], m.upperPositionLimit[i]
+        if v < lo or v > hi:
+            side = f"below its lower limit {lo:g}" if v < lo else f"above its upper limit {hi:g}"
+            out.append(f"{j!r} at {v:.3g} rad, {side}")
+    return f"; a level sole at a {bend:g} rad bend needs " + ", ".join(out) if out else ""
 
 
 def nominal_measures(robot: RobotModel) -> tuple[float, float]:

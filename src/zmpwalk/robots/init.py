@@ -345,8 +345,35 @@ def init_description(
             loaded = derive_missing(desc, (*SETTINGS, "nominal_posture"))
         except RobotDescriptionError as err:
             notes.append(f"ASK: {err}")
+    if loaded is not None and forward > 0 and _knees_point(loaded) < 0:
+        notes.append(
+            f"the bent knees point along -x of {base!r}: the robot faces -x (zmpwalk's left "
+            "leg, on +y, is its right); zmpwalk walks along the root link's +x, so a positive "
+            "step walks it backwards (a negative --step-length walks it forwards)"
+        )
     text = _yaml(loaded or desc, path, dirs, notes, out, loaded is not None, m)
     return InitResult(text, loaded, tuple(notes))
+
+
+def _knees_point(desc: RobotDescription) -> float:
+    """Mean x (root link) of the knees ahead of their hip-ankle lines in the nominal posture.
+
+    A bent knee points the way the robot faces (iCub's root link has x backwards).
+    """
+    from zmpwalk.robots.derive import leg_geometry
+    from zmpwalk.robots.model import RobotModel
+
+    robot = RobotModel(desc)
+    m = robot.model
+    robot.update(robot.q_nominal)
+    total = 0.0
+    for side in SIDES:
+        g = leg_geometry(robot, side, robot.q_nominal)
+        hip = robot.data.oMi[m.getJointId(g.joints[0])].translation
+        knee = robot.data.oMi[m.getJointId(g.knee)].translation
+        ankle = robot.data.oMi[m.getJointId(g.joints[-1])].translation
+        total += 0.5 * float(knee[0] - 0.5 * (hip[0] + ankle[0]))
+    return total
 
 
 def _forward_sign(
