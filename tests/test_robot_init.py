@@ -250,19 +250,28 @@ def test_init_asks_for_what_it_cannot_decide(tmp_path: Path) -> None:
     assert "# NOTE: ASK: the left leg has 5 joints" in result.text
 
 
-def test_an_imu_on_a_moving_link_is_left_out_by_init_and_refused_at_load(tmp_path: Path) -> None:
-    """The estimator takes the IMU's mounting as its placement in the root link: an IMU
-    behind a joint (iCub's, on the chest) would turn the estimated base."""
+def test_an_imu_turned_from_its_joint_frame_is_left_out_by_init_and_refused(
+    tmp_path: Path,
+) -> None:
+    """The estimator takes the IMU's placement on its parent joint as its mounting on the
+    base: an IMU behind a joint whose frame is turned from the base's (iCub's chest)
+    would turn the estimated base; one on an aligned moving link (Talos's torso) is kept."""
 
-    def imu_on_head(root: ET.Element) -> None:
-        joint = next(j for j in root.findall("joint") if j.get("name") == "imu_joint")
-        joint.find("parent").set("link", "head")  # type: ignore[union-attr]
+    def imu_on_head(rpy: str):
+        def edit(root: ET.Element) -> None:
+            joint = next(j for j in root.findall("joint") if j.get("name") == "imu_joint")
+            joint.find("parent").set("link", "head")  # type: ignore[union-attr]
+            torso = next(j for j in root.findall("joint") if j.get("name") == "torso_yaw")
+            torso.find("origin").set("rpy", rpy)  # type: ignore[union-attr]
 
-    urdf = _edited_urdf(tmp_path, imu_on_head)
-    result = init_description(urdf)
+        return edit
+
+    aligned = _edited_urdf(tmp_path, imu_on_head("0 0 0"))
+    assert init_description(aligned).description.imu_frame == "imu"  # type: ignore[union-attr]
+    RobotModel(load_description(_description(tmp_path, aligned)))
+    turned = _edited_urdf(tmp_path, imu_on_head("0 0 1.5707963"))  # the torso frame yawed
+    result = init_description(turned)
     assert result.description is not None and result.description.imu_frame is None
-    assert any("'imu' moves with joint 'torso_yaw'" in n for n in result.notes)
-    with pytest.raises(
-        RobotDescriptionError, match=r"imu_frame: 'imu' moves with joint 'torso_yaw'"
-    ):
-        RobotModel(load_description(_description(tmp_path, urdf)))
+    assert any("'imu' is turned 1.57 rad in 'pelvis'" in n for n in result.notes)
+    with pytest.raises(RobotDescriptionError, match=r"imu_frame: 'imu' is turned 1\.57 rad"):
+        RobotModel(load_description(_description(tmp_path, turned)))

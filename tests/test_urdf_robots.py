@@ -71,14 +71,14 @@ def test_init_description_walks(name: str, tmp_path: Path) -> None:
 
 
 def test_icub_walks_from_init_with_the_imu_left_out(tmp_path: Path) -> None:
-    """iCub's IMU frame is on the chest (after the torso joints): init leaves it out
-    (read as a root-link IMU it turned the estimated base by a half turn and iCub fell
-    while standing); its knees point along -x of base_link, which init notes. It walks
+    """iCub's IMU frame is on the chest, a half turn from its joint's frame: init leaves
+    it out (read as mounted on the base with that placement it turned the estimated
+    base by a half turn and iCub fell while standing); its knees point along -x of base_link, which init notes. It walks
     forwards and backwards."""
     result = write_description(_erd() / URDFS["icub"], tmp_path / "icub.yaml")
     assert result.description is not None
     assert result.description.imu_frame is None
-    assert any("'imu_frame' moves with joint 'torso_yaw'" in n for n in result.notes)
+    assert any("'imu_frame' is turned 3.14 rad in 'base_link'" in n for n in result.notes)
     assert any("knees point along -x of 'base_link'" in n for n in result.notes)
     assert any("wider (y) than long (x)" in n for n in result.notes)  # turned foot meshes
     robot = RobotModel(load_description(tmp_path / "icub.yaml"))
