@@ -251,7 +251,8 @@ def _imu(m: pin.Model, d: pin.Data, base: str, notes: list[str]) -> str | None:
 
     q = pin.neutral(m)
     base_id = m.getFrameId(base)
-    good, turned = [], []
+    good: list[tuple[tuple[bool, bool, str], float]] = []
+    turned: list[tuple[tuple[bool, bool, str], float]] = []
     for i, f in enumerate(m.frames):
         if "imu" not in f.name.lower():
             continue
