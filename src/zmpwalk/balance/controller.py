@@ -23,11 +23,13 @@ from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains
 from zmpwalk.balance.state_estimation import CoMKalman, EstimatorConfig, OrientationFilter
 from zmpwalk.balance.targets import Anchor, CoMFeedback, PatternTargets, TargetSource, TickTargets
 from zmpwalk.config import Config, param
+from zmpwalk.constants import SIDES
 from zmpwalk.kinematics.joint_trajectory import initial_configuration
 from zmpwalk.kinematics.whole_body import (
     HandTarget,
     KinematicResolver,
     ResolverConfig,
+    SoleTarget,
     WholeBodyTargets,
 )
 from zmpwalk.pattern import WalkingPattern
@@ -92,6 +94,20 @@ class ControllerConfig(Config):
     arm_motion: ArmMotion | None = None
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     """orientation complementary filter and CoM Kalman filter"""
+    land_flat: bool = param(
+        True, "single support: turn the swing sole's target by the inverse of the measured "
+        "stance-sole tilt about its CoP, so that the foot lands flat when the robot tips",
+        cli=False,
+    )  # fmt: skip
+    land_flat_deadband: float = param(
+        0.017, "stance-sole tilt below which land flat does nothing (sensor noise, the "
+        "nominal walk); beyond it, the tilt less this", "rad", ge=0.0, cli=False,
+    )  # fmt: skip
+    land_flat_time: float = param(
+        0.03, "time constant of the land-flat mapping's onset after lift-off and fade after "
+        "touch-down", "s", gt=0.0,
+        cli=False,
+    )  # fmt: skip
     zmp_filter: float = param(
         0.02, "time constant of the first-order low-pass on the measured ZMP (0: none)", "s",
         ge=0.0, cli=False,
@@ -163,6 +179,42 @@ class BalanceController:
         # per tick: the anchor and the reference (for a delayed measurement's tick)
         self._anchors: dict[int, Anchor] = {}
         self._refs: dict[int, TickTargets] = {}
+        self._prev_anchor: Anchor | None = None
+        # land flat: the swing side, the applied tilt (rotation vector) and its pivot
+        self._tilt_side: str | None = None
+        self._tilt_r = np.zeros(3)
+        self._tilt_p = np.zeros(3)
+
+    def _land_flat(
+        self,
+        soles: dict[str, SoleTarget],
+        planned: dict[str, SoleTarget],
+        phase: str,
+        rotations: np.ndarray,
+        cop: np.ndarray,
+    ) -> dict[str, SoleTarget]:
+        """Single support: the swing sole's target through the inverse stance tilt
+        (:func:`_stance_tilt`), low-passed with ``land_flat_time`` from lift-off; after
+        touch-down the mapping fades on the landed foot with the same time constant, so
+        the targets stay continuous."""
+        target = np.zeros(3)
+        if phase in SIDES:
+            swing = "right" if phase == "left" else "left"
+            if swing != self._tilt_side:
+                self._tilt_r[:] = 0.0
+                self._tilt_side = swing
+            tilt = _stance_tilt(planned, phase, rotations, cop, self.config.land_flat_deadband)
+            if tilt is not None:
+                target, self._tilt_p = tilt
+        elif self._tilt_side is None:
+            return soles
+        self._tilt_r += (target - self._tilt_r) * (self.dt / (self.config.land_flat_time + self.dt))
+        if self._tilt_side is None or not np.any(self._tilt_r):
+            return soles
+        out = dict(soles)
+        side = self._tilt_side
+        out[side] = _untilt(soles[side], self._tilt_r, self._tilt_p)
+        return out
 
     def update(self, k: int, meas: Measurement) -> ControllerOutput:
         """Tick ``k``; advances ``q_ref`` by one period. ``meas`` was taken ``delay`` ticks ago."""
@@ -172,6 +224,21 @@ class BalanceController:
         anchor = self._anchors.get(j, self._anchors[k])
         R_imu = self.orientation.update(meas.imu_rotation, meas.gyro)
         est = self.estimator.estimate(meas.joints, R_imu, anchor.support, anchor.stance_sole)
+        prev = self._prev_anchor
+        if (
+            self.com_filter is not None
+            and prev is not None
+            and (
+                prev.support != anchor.support
+                or not np.array_equal(prev.stance_sole, anchor.stance_sole)
+            )
+        ):
+            # the anchor moved to another sole (or print): the kinematic CoM jumps by
+            # the new sole's offset from where the old anchor puts it; the filter's
+            # state moves with it, so the jump does not read as a velocity
+            before = self.estimator.estimate(meas.joints, R_imu, prev.support, prev.stance_sole)
+            self.com_filter.shift(est.com - before.com)
+        self._prev_anchor = anchor
         zmp = self.zmp_estimator.measure(
             meas.forces, meas.torques, est.sole_positions, est.sole_rotations
         )
@@ -218,6 +285,8 @@ class BalanceController:
                 ref_j.zmp_ref, zmp.cop, zmp.normal_force, est.sole_rotations,
             )  # fmt: skip
             soles = self.foot_damping.tilt_soles(soles)
+        if self.config.land_flat:
+            soles = self._land_flat(soles, nxt.soles, str(ref_j.phase), est.sole_rotations, zmp.cop)
         if stabilize and self.zmp_filtered is not None:
             u = self.stabilizer.update(ref.com, ref.com_vel, ref_j.zmp, com_xy, self.zmp_filtered)
             com_velocity = np.array([u[0], u[1], 0.0])
@@ -246,3 +315,44 @@ class BalanceController:
             com_velocity_estimate=np.asarray(com_v, dtype=float),
             reference=ref,
         )
+
+
+def _stance_tilt(
+    soles: dict[str, SoleTarget],
+    stance: str,
+    rotations: np.ndarray,
+    cop: np.ndarray,
+    deadband: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The stance sole's tilt (rotation vector, world) and its pivot; None when flat.
+
+    The servos hold the reference robot's joint angles; with the stance sole tipped
+    onto an edge by the rotation R (measured sole -> commanded sole) about a pivot p
+    on the ground, every point of the robot is where R puts the reference's. A swing
+    target P_w, R_w in world therefore needs the reference target
+    p + R^T (P_w - p), R^T R_w: the foot lands flat and at ground height instead of
+    toe first and early. p is the stance foot's CoP (its sole centre without one).
+    """
+    j = SIDES.index(stance)
+    st = soles[stance]
+    R = rotations[j] @ st.rotation.T  # measured stance sole relative to its target, world
+    z = R[:, 2]
+    angle = math.acos(max(-1.0, min(1.0, float(z[2]))))
+    if angle <= deadband:
+        return None
+    # the tilt alone (no yaw): the smallest rotation taking world z to R's z axis
+    axis = np.cross([0.0, 0.0, 1.0], z)
+    axis /= np.linalg.norm(axis)
+    p = st.position.copy()
+    if np.all(np.isfinite(cop[j])):
+        p[:2] = cop[j]
+    p[2] = 0.0
+    return axis * (angle - deadband), p
+
+
+def _untilt(t: SoleTarget, rotvec: np.ndarray, p: np.ndarray) -> SoleTarget:
+    """``t`` mapped through the inverse of the rotation ``rotvec`` about ``p``."""
+    Rt = pin.exp3(rotvec)
+    return SoleTarget(
+        p + Rt.T @ (t.position - p), Rt.T @ t.rotation, t.linear_velocity, t.angular_velocity
+    )

@@ -130,6 +130,15 @@ class CoMKalman:
         self.x = x
         return x.copy()
 
+    def shift(self, delta: np.ndarray) -> None:
+        """Move the state's position (and the held ZMP) by ``delta`` (x, y) [m]: a change
+        of the estimator's anchor moves the measured CoM without the CoM moving."""
+        if self.x is None:
+            return
+        d = np.asarray(delta, dtype=float)[:2]
+        self.x[0] += d
+        self._p = self._p + d
+
     def predict(self, x: np.ndarray, zmps: list[np.ndarray]) -> np.ndarray:
         """Propagate a state (2, 2) through the pendulum, one tick per ZMP in ``zmps``."""
         for p in zmps:
