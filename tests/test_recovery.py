@@ -64,10 +64,11 @@ def test_live_walker_walks_the_command_without_replanning_from_the_estimate(bund
 
 @pytest.mark.parametrize("direction", ["x", "-x"])
 def test_standing_push_beyond_the_ankle_needs_and_takes_recovery_steps(bundled, mj, direction):
-    """Capture point right after a push J at the CoM: xi = J / (m omega). At 25 N s it lies
-    beyond the sole's front/back edge (0.11 m): the ankle alone fails, stepping recovers,
-    and the robot comes back to rest."""
-    J = 25.0
+    """Capture point right after a push J at the CoM: xi = J / (m omega). At 30 N s it lies
+    0.17 m out, beyond the sole's front/back edge (0.11 m): the ankle alone fails, stepping
+    recovers (the swing foot landing flat on the tipped robot), and the robot comes back
+    to rest."""
+    J = 30.0
     omega = math.sqrt(9.81 / bundled.description.com_height)
     assert J / (bundled.mass * omega) > 0.11  # the prediction: a step is needed
     push = (Push(1.0, J, direction),)
@@ -82,6 +83,19 @@ def test_standing_push_beyond_the_ankle_needs_and_takes_recovery_steps(bundled, 
     assert sign * steps[0].x > 0.05  # the first step goes the way of the push
     speed = np.linalg.norm(log.com_vel_true[-20:], axis=1)
     assert speed.max() < 0.1  # back at rest
+
+
+def test_walking_push_in_late_single_support_recovered_by_steps(bundled, mj):
+    """25 N s forward at 0.2 m/s, 0.5 s into a single support: the capture point jumps by
+    J / (m omega) = 0.14 m, beyond the stance sole's front edge; recovery steps catch it."""
+    J = 25.0
+    omega = math.sqrt(9.81 / bundled.description.com_height)
+    assert J / (bundled.mass * omega) > 0.11
+    t = 0.6 + 3 * 0.8 + 0.5  # first transfer 0.6 s, then steps of 0.8 s
+    src = live(bundled, 0.2, 6.0)
+    log = simulate_source(src, bundled, pushes=(Push(t, J, "x"),), mj=mj)
+    assert not log.fell
+    assert src.walker.recovery_steps
 
 
 def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):
