@@ -54,18 +54,25 @@ def write_csv(
 
 
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """Read a numeric CSV written by :func:`write_csv` (text columns dropped)."""
+    """Read a numeric CSV written by :func:`write_csv` (text columns dropped).
+
+    A column is numeric when its first row parses as a number; the table is then
+    read by numpy's C parser, column by column of those.
+    """
     with open(path, encoding="utf-8") as fh:
         header = fh.readline().strip().split(",")
-    raw = np.genfromtxt(path, delimiter=",", skip_header=1, dtype=str)
-    keep = []
-    for j, _name in enumerate(header):
-        try:
-            raw[:, j].astype(float)
-            keep.append(j)
-        except ValueError:
-            pass
-    return [header[j] for j in keep], raw[:, keep].astype(float)
+        first = fh.readline().strip().split(",")
+    keep = [j for j, value in enumerate(first) if _is_number(value)]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=keep, ndmin=2)
+    return [header[j] for j in keep], data
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _jsonable(value: Any) -> Any:
