@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import inspect
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -131,12 +130,8 @@ _STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
 _NOT_IN_SWEEPS = ("video", "seed")
 """options a sweep sets itself: no video of thousands of runs; the sensor-noise seed
 is each run's own"""
-_SENSORS: tuple[FieldOption, ...] = getattr(cli_settings, "SENSORS", ())
-"""the command line's sensor and recovery options (where it has them)"""
-_ROBOT_DEFAULTS = "robot" in inspect.signature(cli_settings.run_settings).parameters
-"""the command line's builders take the robot's description (its step size and servo
-gains are the defaults): compatibility with both forms until the older one is gone"""
-
+_SENSORS: tuple[FieldOption, ...] = cli_settings.SENSORS
+"""the command line's sensor and recovery options"""
 OPTIONS: dict[str, tuple[FieldOption, ...]] = {
     "walk": (
         *cli_settings.WALK, *cli_settings.PATTERN, *cli_settings.CONTROLLER,
@@ -248,14 +243,11 @@ def build_run(
             opts[name] = value
     command = CommandOptions(**plain)
     variation = ModelVariation(**model)
-    desc = (robot,) if _ROBOT_DEFAULTS else ()
-    footstep_plan: Any = cli_settings.footstep_plan
-    run_settings: Any = cli_settings.run_settings
     if run == "walk":
-        plan = footstep_plan(opts, None, command.standing, *desc)
+        plan = cli_settings.footstep_plan(opts, None, command.standing, robot)
         cfg = cli_settings.pattern_config(opts, command.controller, robot)
     else:
-        width: Any = opts["step_width"] or getattr(robot, "step_width", None)
+        width = opts["step_width"] or robot.step_width
         plan = standing_plan(width, command.duration)
         cfg = cli_settings.pattern_config(opts, "preview", robot)
     if variation.sole_length is not None or variation.sole_width is not None:
@@ -266,7 +258,7 @@ def build_run(
             )
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
-    settings = run_settings(opts, cfg, *desc, command.dance, multibody)
+    settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody)
     sensor_config = settings.sensors.replace(**sensors, seed=sensor_seed)
     sensor_config.delay_ticks(cfg.dt)
     settings = settings.replace(sensors=sensor_config)
