@@ -103,3 +103,18 @@ def test_qp_controller_on_a_fixed_plan(tmp_path) -> None:
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["inputs"]["controller"]["name"] == "qp"
+
+
+def test_the_summary_reports_the_simulated_velocity(bundled) -> None:
+    from zmpwalk.results.summary import run_summary
+
+    desc = bundled.description
+    cfg = PatternConfig(com_height=desc.com_height, sole=desc.soles["left"].shape)
+    walk = OnlineWalk(CommandSchedule.constant(0.3, 0.0, 0.0), 8.0)
+    run = simulate_run(walk, RunSettings(pattern=cfg, video=False), bundled)
+    segment = run_summary(run, bundled, "walk").online.velocity[0]
+    a, b = np.searchsorted(run.log.t, [segment.t_start, segment.t_end])
+    # the same mean from the positions (independent of the recorded velocities)
+    dx = (run.log.com_true[b, 0] - run.log.com_true[a, 0]) / (run.log.t[b] - run.log.t[a])
+    assert segment.simulated["vx"] == pytest.approx(dx, rel=0.02)
+    assert segment.simulated["vx"] == pytest.approx(0.3, rel=0.1)

@@ -74,9 +74,12 @@ def report_online(online: dict[str, Any]) -> None:
     )
     for v in online["velocity"]:
         c, a = v["commanded"], v["achieved"]
+        sim = v.get("simulated")
+        in_sim = f"; simulated ({sim['vx']:.3f}, {sim['vy']:.3f}, {sim['wz']:.3f})" if sim else ""
         out_console.print(
-            f"  command ({c['vx']:g}, {c['vy']:g}, {c['wz']:g}) from {v['t_start']:.1f} s: achieved "
-            f"({a['vx']:.3f}, {a['vy']:.3f}, {a['wz']:.3f}) m/s, m/s, rad/s over {v['n_steps']} steps"
+            f"  command ({c['vx']:g}, {c['vy']:g}, {c['wz']:g}) from {v['t_start']:.1f} s: planned "
+            f"({a['vx']:.3f}, {a['vy']:.3f}, {a['wz']:.3f}){in_sim} m/s, m/s, rad/s over "
+            f"{v['n_steps']} steps"
         )
 
 

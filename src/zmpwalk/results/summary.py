@@ -267,7 +267,9 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
         else None,
         standing=standing_summary(run.log, simulation.pushes) if command == "stand" else None,
         pushes=[dataclasses.asdict(p) for p in s.pushes],
-        online=online_summary(run.planned.online) if run.planned.online else None,
+        online=(
+            online_summary(run.planned.online, run.log, run.pattern) if run.planned.online else None
+        ),
         sensors=dataclasses.asdict(s.sensors),
         recovery=run.recovery.as_dict() if getattr(run, "recovery", None) else None,
     )
@@ -284,7 +286,10 @@ class VelocityFigures:
     t_end: float
     commanded: dict[str, float]
     achieved: dict[str, float]
+    """by the plan (the walker's roll-out)"""
     n_steps: int
+    simulated: dict[str, float] | None = None
+    """by the simulated robot over the same steps (None: a plan, or it fell before)"""
 
 
 @dataclass(frozen=True)
@@ -302,16 +307,44 @@ class OnlineSummary:
     """least distance of the planned ZMP inside the support polygon [m]"""
 
 
-def online_summary(rollout: Any) -> OnlineSummary:
-    """The summary block of an :class:`~zmpwalk.online.rollout.OnlineRollout`."""
+def _axes(v: Any) -> dict[str, float]:
+    return dict(zip(("vx", "vy", "wz"), map(float, v), strict=True))
+
+
+def simulated_velocity(
+    t_start: float, t_end: float, log: Any, pattern: WalkingPattern
+) -> dict[str, float] | None:
+    """Mean CoM velocity of the simulated robot over [t_start, t_end] [s]: (vx, vy) [m/s] in
+    the planned feet's heading frame, wz [rad/s] from its base's yaw; None past a fall."""
+    a, b = np.searchsorted(log.t, [t_start, t_end])
+    if b >= log.t.shape[0] or b <= a:
+        return None
+    yaw = 0.5 * (pattern.left_foot[a:b, 3] + pattern.right_foot[a:b, 3])
+    v = log.com_vel_true[a:b]
+    c, s = np.cos(yaw), np.sin(yaw)
+    qx, qy, qz, qw = log.base_quaternion[[a, b]].T
+    base_yaw = np.unwrap(np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy**2 + qz**2)))
+    wz = (base_yaw[1] - base_yaw[0]) / (log.t[b] - log.t[a])
+    return _axes((np.mean(c * v[:, 0] + s * v[:, 1]), np.mean(-s * v[:, 0] + c * v[:, 1]), wz))
+
+
+def online_summary(
+    rollout: Any, log: Any = None, pattern: WalkingPattern | None = None
+) -> OnlineSummary:
+    """The summary block of an :class:`~zmpwalk.online.rollout.OnlineRollout` (with a
+    simulation ``log`` and its ``pattern``, the simulated robot's velocities too)."""
     st = rollout.stats
 
-    def axes(v: tuple[float, float, float]) -> dict[str, float]:
-        return dict(zip(("vx", "vy", "wz"), map(float, v), strict=True))
+    def simulated(seg: Any) -> dict[str, float] | None:
+        if log is None or pattern is None:
+            return None
+        return simulated_velocity(seg.t_start, seg.t_end, log, pattern)
 
     return OnlineSummary(
         velocity=[
-            VelocityFigures(s.t_start, s.t_end, axes(s.commanded), axes(s.achieved), s.n_steps)
+            VelocityFigures(
+                s.t_start, s.t_end, _axes(s.commanded), _axes(s.achieved), s.n_steps, simulated(s)
+            )
             for s in st.segments
         ],
         n_replans=st.n_replans,
