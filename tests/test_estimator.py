@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from zmpwalk.balance.state_estimation import CoMKalman, OrientationFilter
+from zmpwalk.balance.state_estimation import CoMKalman, OrientationFilter, exp3, log3
 
 DT, ZC, G = 0.005, 0.68, 9.81
 
@@ -78,3 +78,48 @@ def test_orientation_filter_attenuates_white_noise_as_a_first_order_low_pass() -
     k_gain = 2 * math.pi * 2.0
     expected = s * math.sqrt(k_gain * DT / (2.0 - k_gain * DT))
     np.testing.assert_allclose(np.std(err, axis=0), expected, rtol=0.1)
+
+
+def test_compiled_exp_and_log_agree_with_pinocchio() -> None:
+    """The filter's kernels against pinocchio's exp3/log3, from tiny angles to near pi."""
+    rng = np.random.default_rng(3)
+    for scale in (1e-9, 1e-5, 1e-3, 1e-1, 1.0):
+        for _ in range(200):
+            v = rng.normal(0.0, scale, 3)
+            np.testing.assert_array_equal(exp3(v), pin.exp3(v))
+            R = pin.exp3(v)
+            np.testing.assert_allclose(log3(R), pin.log3(R), rtol=0, atol=1e-15 + 1e-9 * scale)
+    for angle in (math.pi - 1e-2, math.pi - 1e-6, math.pi):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        R = pin.exp3(angle * axis)
+        np.testing.assert_allclose(pin.exp3(log3(R)), R, atol=1e-9)
+
+
+def test_orientation_filter_tick_is_the_complementary_filter_formula() -> None:
+    """One tick R exp(dt [gyro + k log(R' R_imu)]x), recomputed with pinocchio."""
+    rng = np.random.default_rng(4)
+    f = OrientationFilter(2.0, DT)
+    R = pin.exp3(rng.normal(size=3))
+    f.update(R, np.zeros(3))
+    for _ in range(100):
+        R_imu = f.R @ pin.exp3(rng.normal(0.0, 0.02, 3))
+        gyro = rng.normal(0.0, 0.5, 3)
+        expected = f.R @ pin.exp3((gyro + f.k * pin.log3(f.R.T @ R_imu)) * DT)
+        np.testing.assert_allclose(f.update(R_imu, gyro), expected, rtol=0, atol=1e-15)
+
+
+def test_kalman_tick_is_the_filter_formula() -> None:
+    """x+ = A x + B p' then + K (y - x+[0]); the held ZMP only takes finite readings."""
+    rng = np.random.default_rng(5)
+    kf = CoMKalman(DT, ZC, G)
+    kf.update(np.array([0.01, -0.02, 0.7]), np.array([0.0, 0.0]))
+    x, p = kf.x.copy(), np.array([0.01, -0.02])  # the first reading holds as the ZMP
+    for k in range(50):
+        y = rng.normal(0.0, 0.05, 3)
+        zmp = np.full(2, np.nan) if k % 7 == 3 else rng.normal(0.0, 0.05, 2)
+        x = kf.A @ x + np.outer(kf.B, p)
+        x += np.outer(kf.gain, y[:2] - x[0])
+        if np.all(np.isfinite(zmp)):
+            p = zmp
+        np.testing.assert_allclose(kf.update(y, zmp), x, rtol=0, atol=1e-15)

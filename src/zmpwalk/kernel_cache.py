@@ -17,6 +17,7 @@ KERNEL_MODULES = (
     "kinematics/resolution.py",
     "kinematics/whole_body.py",
     "balance/estimation.py",
+    "balance/state_estimation.py",
     "tracking/tracker.py",
 )
 """modules with ``@njit(cache=True)`` kernels, relative to the package directory"""

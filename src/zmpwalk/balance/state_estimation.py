@@ -26,6 +26,12 @@ Two stages, both linear and cheap (constant gains):
 A known measurement delay of d ticks is crossed by prediction: the estimate of the
 state d ticks ago is propagated through the pendulum with the ZMP references the
 controller commanded since (``predict``).
+
+Both filters' ticks are numba kernels (small fixed-size loops; numpy's per-call cost
+on 2- and 3-vectors is larger than their arithmetic). The orientation kernel's exp and
+log follow pinocchio's ``exp3`` and ``log3`` operation by operation (a renormalised
+rotation, theta from the trace's acos), so it computes what ``pin.exp3``/``pin.log3``
+do to the last bits on the filter's small angles (tests/test_estimator.py).
 """
 
 from __future__ import annotations
@@ -34,11 +40,134 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
+from numba import njit
 from scipy.linalg import solve_discrete_are
 
 from zmpwalk.config import Config, param
 from zmpwalk.constants import GRAVITY
+from zmpwalk.kinematics.whole_body import log3 as _log3_near_pi
+
+_EPS = float(np.finfo(np.float64).eps)
+_PREC2 = _EPS ** (1.0 / 3.0)
+"""pinocchio's Taylor-expansion thresholds, eps^(1 / (degree + 1)): degree 2 (log3)"""
+_PREC3 = _EPS**0.25
+"""and degree 3 (exp3)"""
+
+
+@njit(cache=True)
+def exp3(v: np.ndarray) -> np.ndarray:
+    """exp([v]x), the rotation of the rotation vector ``v`` (3,): pinocchio's ``exp3``."""
+    v0, v1, v2 = v[0], v[1], v[2]
+    t2 = v0 * v0 + v1 * v1 + v2 * v2 + _EPS * _EPS
+    t = math.sqrt(t2)
+    st, ct = math.sin(t), math.cos(t)
+    if t > _PREC3:
+        a_vxvx, a_vx = (1.0 - ct) / t2, st / t
+    else:
+        a_vxvx, a_vx, ct = 0.5 - t2 / 24.0, 1.0 - t2 / 6.0, 1.0 - t2 / 2.0
+    R = np.empty((3, 3))
+    for i in range(3):
+        a = a_vxvx * v[i]
+        for j in range(3):
+            R[i, j] = a * v[j]
+    R[0, 1] -= a_vx * v2
+    R[1, 0] += a_vx * v2
+    R[0, 2] += a_vx * v1
+    R[2, 0] -= a_vx * v1
+    R[1, 2] -= a_vx * v0
+    R[2, 1] += a_vx * v0
+    for i in range(3):
+        R[i, i] += ct
+    return R
+
+
+@njit(cache=True)
+def _cross_columns(R: np.ndarray, i: int, j: int, k: int) -> None:
+    """Column k of R (3, 3) = column i x column j."""
+    R[0, k] = R[1, i] * R[2, j] - R[2, i] * R[1, j]
+    R[1, k] = R[2, i] * R[0, j] - R[0, i] * R[2, j]
+    R[2, k] = R[0, i] * R[1, j] - R[1, i] * R[0, j]
+
+
+@njit(cache=True)
+def log3(R: np.ndarray) -> np.ndarray:
+    """Rotation vector of a rotation matrix R (3, 3): pinocchio's ``log3`` (R renormalised,
+    theta = acos((tr - 1) / 2)); within 1e-3 of pi the axis from the symmetric part."""
+    Rn = np.empty((3, 3))
+    for c in range(2):
+        n = math.sqrt(R[0, c] * R[0, c] + R[1, c] * R[1, c] + R[2, c] * R[2, c])
+        for i in range(3):
+            Rn[i, c] = R[i, c] / n
+    _cross_columns(Rn, 0, 1, 2)
+    _cross_columns(Rn, 1, 2, 0)
+    tr = Rn[0, 0] + Rn[1, 1] + Rn[2, 2]
+    cos_value = (tr - 1.0) / 2.0
+    if cos_value < -1.0 + _PREC2:
+        return _log3_near_pi(Rn)
+    if tr <= 3.0 - _PREC2:
+        theta = math.acos(cos_value)
+    else:
+        theta = math.sqrt(2.0 * (1.0 - cos_value) + _EPS * _EPS)
+    a0 = 0.5 * (Rn[2, 1] - Rn[1, 2])
+    a1 = 0.5 * (Rn[0, 2] - Rn[2, 0])
+    a2 = 0.5 * (Rn[1, 0] - Rn[0, 1])
+    if theta >= _PREC2:
+        t = theta / math.sin(theta)
+    else:
+        n2 = a0 * a0 + a1 * a1 + a2 * a2
+        t = 1.0 + n2 / 6.0 + n2 * n2 * 3.0 / 40.0
+    out = np.empty(3)
+    out[0], out[1], out[2] = t * a0, t * a1, t * a2
+    return out
+
+
+@njit(cache=True)
+def orientation_step(
+    R: np.ndarray, R_meas: np.ndarray, gyro: np.ndarray, k: float, dt: float
+) -> np.ndarray:
+    """R exp(dt [gyro + k log(R' R_meas)]x): one tick of the complementary filter.
+
+    The matrix products are BLAS's, as in numpy (the same rounding, FMA included)."""
+    e = log3(R.T @ R_meas)
+    w = np.empty(3)
+    for a in range(3):
+        w[a] = (gyro[a] + k * e[a]) * dt
+    return R @ exp3(w)
+
+
+@njit(cache=True)
+def kalman_step(
+    A: np.ndarray,
+    B: np.ndarray,
+    gain: np.ndarray,
+    x: np.ndarray,
+    p: np.ndarray,
+    y: np.ndarray,
+    zmp: np.ndarray,
+) -> np.ndarray:
+    """The CoM filter's tick: x (2, 2) predicted with the held ZMP p (2,), corrected with
+    the kinematic CoM y (x, y); p takes the ZMP (x, y) when finite (in place)."""
+    out = pendulum_step(A, B, x, p)
+    for a in range(2):
+        innovation = y[a] - out[0, a]
+        for i in range(2):
+            out[i, a] += gain[i] * innovation
+    finite = True
+    for a in range(zmp.shape[0]):
+        finite = finite and math.isfinite(zmp[a])
+    if finite:
+        p[0], p[1] = zmp[0], zmp[1]
+    return out
+
+
+@njit(cache=True)
+def pendulum_step(A: np.ndarray, B: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """A x + B p' for a state x (2, 2) and a ZMP p (x, y); A x is BLAS's, as in numpy."""
+    out = A @ x
+    for a in range(2):
+        for i in range(2):
+            out[i, a] += B[i] * p[a]
+    return out
 
 
 @dataclass(frozen=True)
@@ -77,8 +206,7 @@ class OrientationFilter:
         if self.R is None:
             self.R = R_meas.copy()
             return self.R
-        w = gyro + self.k * pin.log3(self.R.T @ R_meas)
-        self.R = self.R @ pin.exp3(w * self.dt)
+        self.R = orientation_step(self.R, R_meas, gyro, self.k, self.dt)
         return self.R
 
 
@@ -109,6 +237,8 @@ class CoMKalman:
         S = C @ P @ C.T + R
         self.gain = (P @ C.T / S).ravel()  # steady-state Kalman gain (2,)
         self.x: np.ndarray | None = None  # (2 [c, c'], 2 axes)
+        self._p = np.zeros(2)  # the ZMP held since the last finite one (x, y)
+        self._no_zmp = np.full(2, np.nan)
 
     def bandwidth(self) -> float:
         """Bandwidth [Hz] of the position estimate: the closed-loop pole of (I - K C) A."""
@@ -118,17 +248,14 @@ class CoMKalman:
 
     def update(self, com_measured: np.ndarray, zmp: np.ndarray | None) -> np.ndarray:
         """Predict with the last ZMP, correct with the kinematic CoM (x, y); returns (2, 2)."""
-        y = np.asarray(com_measured, dtype=float)[:2]
+        y = np.asarray(com_measured, dtype=float)
         if self.x is None:
-            self.x = np.vstack([y, np.zeros(2)])
-            self._p = y.copy()
+            self.x = np.vstack([y[:2], np.zeros(2)])
+            self._p = y[:2].copy()
             return self.x.copy()
-        x = self.A @ self.x + np.outer(self.B, self._p)
-        x += np.outer(self.gain, y - x[0])
-        if zmp is not None and np.all(np.isfinite(zmp)):
-            self._p = np.asarray(zmp, dtype=float)[:2].copy()
-        self.x = x
-        return x.copy()
+        z = self._no_zmp if zmp is None else np.asarray(zmp, dtype=float)
+        self.x = kalman_step(self.A, self.B, self.gain, self.x, self._p, y, z)
+        return self.x.copy()
 
     def shift(self, delta: np.ndarray) -> None:
         """Move the state's position (and the held ZMP) by ``delta`` (x, y) [m]: a change
@@ -142,5 +269,5 @@ class CoMKalman:
     def predict(self, x: np.ndarray, zmps: list[np.ndarray]) -> np.ndarray:
         """Propagate a state (2, 2) through the pendulum, one tick per ZMP in ``zmps``."""
         for p in zmps:
-            x = self.A @ x + np.outer(self.B, p)
+            x = pendulum_step(self.A, self.B, x, np.asarray(p, dtype=float))
         return x
