@@ -17,6 +17,7 @@ KERNEL_MODULES = (
     "kinematics/resolution.py",
     "kinematics/whole_body.py",
     "balance/estimation.py",
+    "balance/foot_damping.py",
     "balance/state_estimation.py",
     "tracking/tracker.py",
 )

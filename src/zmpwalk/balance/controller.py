@@ -184,6 +184,10 @@ class BalanceController:
         self._tilt_side: str | None = None
         self._tilt_r = np.zeros(3)
         self._tilt_p = np.zeros(3)
+        self._tilt_rate = dt / (self.config.land_flat_time + dt)
+        # the tick's switches, read once here
+        self._stabilizer = self.config.stabilizer
+        self._damping = self.config.stabilizer and self.config.foot_damping.enabled
 
     def _land_flat(
         self,
@@ -197,7 +201,7 @@ class BalanceController:
         (:func:`_stance_tilt`), low-passed with ``land_flat_time`` from lift-off; after
         touch-down the mapping fades on the landed foot with the same time constant, so
         the targets stay continuous."""
-        target = np.zeros(3)
+        target = self._zero3
         if phase in SIDES:
             swing = "right" if phase == "left" else "left"
             if swing != self._tilt_side:
@@ -208,8 +212,10 @@ class BalanceController:
                 target, self._tilt_p = tilt
         elif self._tilt_side is None:
             return soles
-        self._tilt_r += (target - self._tilt_r) * (self.dt / (self.config.land_flat_time + self.dt))
-        if self._tilt_side is None or not np.any(self._tilt_r):
+        if target is self._zero3 and not self._tilt_r.any():
+            return soles  # at rest: the low-pass keeps it there
+        self._tilt_r += (target - self._tilt_r) * self._tilt_rate
+        if not self._tilt_r.any():
             return soles
         out = dict(soles)
         side = self._tilt_side
@@ -220,8 +226,8 @@ class BalanceController:
         """Tick ``k``; advances ``q_ref`` by one period. ``meas`` was taken ``delay`` ticks ago."""
         dt = self.dt
         j = max(0, k - self.delay)  # the tick the measurement belongs to
-        self._anchors[k] = self.source.anchor(k)
-        anchor = self._anchors.get(j, self._anchors[k])
+        anchor_k = self._anchors[k] = self.source.anchor(k)
+        anchor = self._anchors.get(j, anchor_k)
         R_imu = self.orientation.update(meas.imu_rotation, meas.gyro)
         est = self.estimator.estimate(meas.joints, R_imu, anchor.support, anchor.stance_sole)
         prev = self._prev_anchor
@@ -230,14 +236,13 @@ class BalanceController:
             and prev is not None
             and (
                 prev.support != anchor.support
-                or not np.array_equal(prev.stance_sole, anchor.stance_sole)
+                or prev.stance_sole.tolist() != anchor.stance_sole.tolist()
             )
         ):
             # the anchor moved to another sole (or print): the kinematic CoM jumps by
             # the new sole's offset from where the old anchor puts it; the filter's
             # state moves with it, so the jump does not read as a velocity
-            before = self.estimator.estimate(meas.joints, R_imu, prev.support, prev.stance_sole)
-            self.com_filter.shift(est.com - before.com)
+            self.com_filter.shift(est.com - self.estimator.com_at(prev.support, prev.stance_sole))
         self._prev_anchor = anchor
         zmp = self.zmp_estimator.measure(
             meas.forces, meas.torques, est.sole_positions, est.sole_rotations
@@ -276,9 +281,9 @@ class BalanceController:
                     meas.t + (self.delay + 1) * dt, self.resolver.nominal_hands
                 ).items()
             }
-        stabilize = self.config.stabilizer and self.zmp_filtered is not None
+        stabilize = self._stabilizer and self.zmp_filtered is not None
         soles = nxt.soles
-        if stabilize and self.config.foot_damping.enabled:
+        if stabilize and self._damping:
             phase = ref_j.phase
             self.foot_damping.update(
                 phase if phase in ("left", "right") else None,
@@ -289,7 +294,8 @@ class BalanceController:
             soles = self._land_flat(soles, nxt.soles, str(ref_j.phase), est.sole_rotations, zmp.cop)
         if stabilize and self.zmp_filtered is not None:
             u = self.stabilizer.update(ref.com, ref.com_vel, ref_j.zmp, com_xy, self.zmp_filtered)
-            com_velocity = np.array([u[0], u[1], 0.0])
+            u0, u1 = u.tolist()
+            com_velocity = np.array([u0, u1, 0.0])
         else:
             u = ref.com_vel
             com_velocity = self._zero3
@@ -299,7 +305,7 @@ class BalanceController:
             body_rotation=nxt.body_rotation,
             body_angular_velocity=nxt.body_angular_velocity,
             soles=soles,
-            support=self._anchors[k].support,
+            support=anchor_k.support,
             hands=hands,
             horizontal_com_feedback=not stabilize,
         )
@@ -308,7 +314,7 @@ class BalanceController:
         return ControllerOutput(
             joint_targets=self.q_ref[7:].copy(),
             joint_velocities=w.v[6:].copy(),
-            com_estimate=np.array([com_xy[0], com_xy[1], est.com[2]]),
+            com_estimate=np.array([*com_xy.tolist(), est.com[2]]),
             zmp_measured=zmp.zmp,
             com_command=np.asarray(u, dtype=float),
             normal_force=zmp.normal_force,

@@ -183,6 +183,9 @@ class KinematicEstimator:
         else:
             self.imu_in_base = np.eye(3)
         self._sole_ids = [robot.sole_frame_ids[s] for s in SIDES]
+        # the last estimate with the base at the origin: CoM (3,) and sole positions (2, 3)
+        self._com = np.zeros(3)
+        self._positions = np.zeros((2, 3))
 
     def estimate(
         self,
@@ -206,9 +209,14 @@ class KinematicEstimator:
             M = pin.updateFramePlacement(m, d, fid)
             positions[i] = M.translation
             rotations[i] = M.rotation
+        self._com, self._positions = com, positions
         shift = stance_sole_position - positions[SIDES.index(stance)]
         q[:3] = shift
-        positions += shift
         return KinematicEstimate(
-            q=q, com=com + shift, sole_positions=positions, sole_rotations=rotations
+            q=q, com=com + shift, sole_positions=positions + shift, sole_rotations=rotations
         )
+
+    def com_at(self, stance: str, stance_sole_position: np.ndarray) -> np.ndarray:
+        """The last estimate's CoM with another anchor: what :meth:`estimate` of the same
+        readings returns with ``stance`` standing at ``stance_sole_position``."""
+        return self._com + (stance_sole_position - self._positions[SIDES.index(stance)])

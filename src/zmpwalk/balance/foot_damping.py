@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from zmpwalk.config import Config, param
 from zmpwalk.constants import SIDES
@@ -81,28 +82,20 @@ class FootDamping:
         ``normal_force`` (2,) [N], ``sole_rotations`` (2, 3, 3) sole -> world.
         """
         g = self.gains
-        rate = -self.offsets / g.leak_time
-        if stance is not None and g.enabled:
-            j = SIDES.index(stance)
-            fz = float(normal_force[j])
-            if fz > 0.0 and not math.isnan(cop[j, 0]):
-                R = sole_rotations[j]
-                e = zmp_ref - cop[j]
-                e_x = R[0, 0] * e[0] + R[1, 0] * e[1]  # the error in the sole's axes
-                e_y = R[0, 1] * e[0] + R[1, 1] * e[1]
-                rate[j, 0] += -fz * e_y / g.damping
-                rate[j, 1] += fz * e_x / g.damping
-        self.offsets += rate * self.dt
+        j = -1 if stance is None or not g.enabled else SIDES.index(stance)
+        _damping_step(
+            self.offsets, j, normal_force, cop, zmp_ref, sole_rotations,
+            g.damping, g.leak_time, self.dt,
+        )  # fmt: skip
         return self.offsets
 
     def tilt_soles(self, soles: dict[str, SoleTarget]) -> dict[str, SoleTarget]:
         """The sole targets with the current offsets applied (feet at zero unchanged)."""
         out = dict(soles)
-        for j, side in enumerate(SIDES):
-            roll, pitch = self.offsets[j]
+        for side, (roll, pitch) in zip(SIDES, self.offsets.tolist(), strict=True):
             if roll or pitch:
                 t = soles[side]
-                rotation = self.tilt(t.rotation, float(roll), float(pitch))
+                rotation = self.tilt(t.rotation, roll, pitch)
                 out[side] = SoleTarget(t.position, rotation, t.linear_velocity, t.angular_velocity)
         return out
 
@@ -110,5 +103,42 @@ class FootDamping:
     def tilt(rotation: np.ndarray, roll: float, pitch: float) -> np.ndarray:
         """A sole rotation (sole -> world) turned by roll about its x, then pitch about its y."""
         cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-        Rx_Ry = np.array([[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])
-        return rotation @ Rx_Ry
+        return _times_rx_ry(rotation, cr, sr, cp, sp)
+
+
+@njit(cache=True)
+def _times_rx_ry(rotation: np.ndarray, cr: float, sr: float, cp: float, sp: float) -> np.ndarray:
+    """rotation Rx(roll) Ry(pitch) from the angles' cosines and sines (a BLAS product, as
+    numpy's)."""
+    Rx_Ry = np.array([[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])
+    return np.ascontiguousarray(rotation) @ Rx_Ry
+
+
+@njit(cache=True)
+def _damping_step(
+    offsets: np.ndarray,
+    stance: int,
+    normal_force: np.ndarray,
+    cop: np.ndarray,
+    zmp_ref: np.ndarray,
+    sole_rotations: np.ndarray,
+    damping: float,
+    leak_time: float,
+    dt: float,
+) -> None:
+    """One tick of :meth:`FootDamping.update` on ``offsets`` (2, 2), in place; ``stance``
+    the single-support foot's row, -1 for none."""
+    rate = -offsets / leak_time
+    if stance >= 0:
+        j = stance
+        fz = normal_force[j]
+        if fz > 0.0 and not math.isnan(cop[j, 0]):
+            R = sole_rotations[j]
+            e0, e1 = zmp_ref[0] - cop[j, 0], zmp_ref[1] - cop[j, 1]
+            e_x = R[0, 0] * e0 + R[1, 0] * e1  # the error in the sole's axes
+            e_y = R[0, 1] * e0 + R[1, 1] * e1
+            rate[j, 0] += -fz * e_y / damping
+            rate[j, 1] += fz * e_x / damping
+    for i in range(2):
+        for a in range(2):
+            offsets[i, a] += rate[i, a] * dt
