@@ -140,3 +140,15 @@ def test_malformed_plan_file_via_subprocess_has_no_traceback(tmp_path) -> None:
     assert "missing 'y'" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o" / "trajectory.csv").exists()
+
+
+def test_plot_redraws_a_runs_figure_from_its_files(tmp_path) -> None:
+    out = tmp_path / "run"
+    runner = CliRunner()
+    assert runner.invoke(app, ["plan", "--steps", "2", "--out", str(out)]).exit_code == 0
+    (out / "plan.png").unlink()
+    result = runner.invoke(app, ["plot", str(out)])
+    assert result.exit_code == 0, result.output
+    assert (out / "plan.png").stat().st_size > 10_000
+    assert sorted(p.name for p in out.iterdir()) == ["plan.png", "summary.json", "trajectory.csv"]
+    assert runner.invoke(app, ["plot", str(tmp_path / "none")]).exit_code == 2

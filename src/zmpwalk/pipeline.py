@@ -93,10 +93,6 @@ def _samples(source: Source, dt: float) -> int:
     return source.n_samples(dt) if isinstance(source, OnlineWalk) else n_samples(source, dt)
 
 
-def _duration(source: Source) -> float:
-    return source.duration
-
-
 def plan_run(
     source: Source,
     config: PatternConfig,
@@ -228,7 +224,7 @@ def simulate_run(
     footprints) when ``settings.recovery.stepping`` is on: the walker stands under a
     zero command and steps when a push calls for it.
     """
-    check_pushes(settings.pushes, _duration(source))
+    check_pushes(settings.pushes, source.duration)
     dt = settings.pattern.dt
     check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, True))
     planned = plan_run(source, settings.pattern, robot, settings.multibody_correction, on_stage)

@@ -252,12 +252,7 @@ def plot(run_dir: Path) -> None:
     from zmpwalk.results.plots import plot_run
 
     _check_run_dir(run_dir)
-    with ResultSet(run_dir) as results:
-        plot_run(run_dir, results.staging)
-        for p in results.staging.iterdir():
-            p.replace(run_dir / p.name)
-            click.echo(f"  wrote {run_dir / p.name}")
-        results.discard()
+    click.echo(f"  wrote {plot_run(run_dir)}")  # written beside as a temp file, then renamed
 
 
 @click.command()
