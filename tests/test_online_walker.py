@@ -247,3 +247,27 @@ def test_landings_table(walks, tmp_path) -> None:
     np.testing.assert_allclose(np.diff(t_land), 0.8, atol=1e-9)  # one step period apart
     sides = [ln.side for ln in r.landings]
     assert all(a != b for a, b in itertools.pairwise(sides))
+
+
+@pytest.mark.parametrize("single_support", [0.1, 0.2])
+def test_standing_recovery_step_of_one_sample(single_support) -> None:
+    """A standing walker told of a forward push (CoM velocity 0.6 m/s: capture point
+    0.6 / omega = 0.17 m ahead, beyond the 0.11 m front edge) steps, even with a recovery
+    single support of one MPC sample; the first step lands a double plus a single
+    support after the trigger, ahead of the feet."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    w = OnlineWalker(recovery=RecoveryConfig(single_support=single_support))
+    for _ in range(20):
+        w.update()
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([0.6, 0.0])))
+    t0 = w.t
+    for _ in range(int(1.0 / 0.005)):
+        st = w.state
+        w.update()
+        w.observe(CoMState(st[0], st[1]))  # from here the plan is what happens
+    assert w.triggers and w.triggers[0][1] == "standing"
+    first = w.recovery_steps[0]
+    assert first.t_land - t0 == pytest.approx(0.1 + single_support, abs=0.006)
+    assert first.x > 0.05

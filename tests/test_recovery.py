@@ -42,14 +42,16 @@ def cop_rms(log) -> float:
     return float(np.sqrt(np.nanmean(e**2)))
 
 
-def live(bundled, vx: float, duration: float, stepping: bool = True) -> WalkerTargets:
+def live(
+    bundled, vx: float, duration: float, stepping: bool = True, **recovery: float
+) -> WalkerTargets:
     d = bundled.description
     return WalkerTargets(
         CommandSchedule.constant(vx, 0.0, 0.0),
         duration,
         QpMpcConfig(com_height=d.com_height),
         sole=d.soles["left"].shape,
-        recovery=RecoveryConfig(stepping=stepping),
+        recovery=RecoveryConfig(stepping=stepping, **recovery),
     )
 
 
@@ -96,6 +98,23 @@ def test_walking_push_in_late_single_support_recovered_by_steps(bundled, mj):
     log = simulate_source(src, bundled, pushes=(Push(t, J, "x"),), mj=mj)
     assert not log.fell
     assert src.walker.recovery_steps
+
+
+def test_walking_push_early_in_single_support_needs_a_swing_the_foot_can_make(bundled, mj):
+    """25 N s forward 0.1 s after lift-off at 0.2 m/s. Cutting the swing to 0.2 s from
+    lift-off lands it one MPC sample after the trigger: a quintic over 0.27 m in 0.1 s
+    peaks at 10/sqrt(3) * 0.27 / 0.1^2 = 156 m/s^2 (computed here), the foot lands hard
+    and the robot falls. The walking recovery timing (0.4 s from lift-off) survives."""
+    J, t = 25.0, 0.6 + 3 * 0.8 + 0.1
+    assert 10.0 / math.sqrt(3.0) * 0.27 / 0.1**2 > 150.0
+    quick = live(bundled, 0.2, 5.5, walking_single_support=0.2)
+    assert simulate_source(quick, bundled, pushes=(Push(t, J, "x"),), mj=mj).fell
+    src = live(bundled, 0.2, 5.5)
+    log = simulate_source(src, bundled, pushes=(Push(t, J, "x"),), mj=mj)
+    assert not log.fell
+    first = src.walker.recovery_steps[0]
+    assert 0.3 - 1e-9 <= first.t_land - (t - 0.1) <= 0.4 + 1e-9  # cut to at most 0.4 s
+    assert first.x > log.com_true[round(t / 0.005), 0] + 0.2  # a long step ahead of the CoM
 
 
 def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):

@@ -106,8 +106,12 @@ class RecoveryConfig(Config):
     ``capture_margin`` of the support polygon's edge (or outside it) starts recovery
     steps; walking, a capture-point error above ``step_threshold`` does, and cuts the
     current single support short. Recovery steps last ``single_support`` +
-    ``double_support``; standing, they end when a step lands beside the other foot,
-    walking after ``steps`` steps without a new trigger.
+    ``double_support`` standing and ``walking_single_support`` + ``double_support``
+    walking; standing, they end when a step lands beside the other foot, walking after
+    ``steps`` steps without a new trigger. A standing step starts from rest beside the
+    other foot and is short, so it can be quick; a walking one cuts a swing under
+    way, and cutting it to one MPC sample asks the swing foot for hundreds of m/s^2
+    and lands hard, so it is slower (bisection figures in docs/online_walking.md).
     """
 
     stepping: bool = param(
@@ -125,7 +129,13 @@ class RecoveryConfig(Config):
     step_threshold: float = param(
         0.05, "walking: capture-point error that starts recovery steps", "m", gt=0.0, cli=False
     )
-    single_support: float = param(0.2, "single support of a recovery step", "s", gt=0.0, cli=False)
+    single_support: float = param(
+        0.2, "single support of a recovery step from standing", "s", gt=0.0, cli=False
+    )
+    walking_single_support: float = param(
+        0.4, "single support of a recovery step while walking (the current swing is cut "
+        "to it, counted from lift-off)", "s", gt=0.0, cli=False,
+    )  # fmt: skip
     double_support: float = param(
         0.1, "double support of a recovery step (and before the first one)", "s", gt=0.0,
         cli=False,

@@ -141,11 +141,18 @@ class OnlineWalker:
             "first_transfer", cfg.first_transfer, "sampling_period", T
         )
         self._nominal = (self._n_ds, self._n_ss)
-        self._rec = self._nominal
+        self._rec = self._rec_walk = self._nominal
         if recovery is not None:
+            n_ds = _check_period_multiple("double_support", recovery.double_support, "T", T)
             self._rec = (
-                _check_period_multiple("double_support", recovery.double_support, "T", T),
+                n_ds,
                 _check_period_multiple("single_support", recovery.single_support, "T", T),
+            )
+            self._rec_walk = (
+                n_ds,
+                _check_period_multiple(
+                    "walking_single_support", recovery.walking_single_support, "T", T
+                ),
             )
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)
         self._estimate: CoMState | None = None
@@ -378,7 +385,7 @@ class OnlineWalker:
                 # land sooner: at most the recovery single support from lift-off, and at
                 # least one sample from now (a whole number of samples)
                 e = self._pk // self._s
-                left = max(1, min(self._pl // self._s - e, self._rec[1] - e))
+                left = max(1, min(self._pl // self._s - e, self._n_ss - e))
                 if self._pk + left * self._s < self._pl:
                     self._pl = self._pk + left * self._s
                     self._retime_lift()
@@ -387,9 +394,10 @@ class OnlineWalker:
         assert self.recovery is not None
         if not self._recovering:
             self._t_trigger = self.t
+            # the steps keep the timing of what started them (standing: quick steps)
+            self._n_ds, self._n_ss = self._rec_walk if why == "walking" else self._rec
         self.triggers.append((self.t, why))
         self._recovering = self.recovery.steps
-        self._n_ds, self._n_ss = self._rec
 
     def _end_recovery(self) -> None:
         self._recovering = 0
@@ -549,8 +557,8 @@ class OnlineWalker:
             remaining_ss = ns
         else:
             remaining_ss = n_now - e
-            if remaining_ss == 1:
-                K = 3  # the landing is one sample away: keep it where it is (if planned)
+            if remaining_ss == 1 and self._target is not None:
+                K = 3  # the landing is one sample away: keep it where it was planned
         land: list[int] = []
         m = 1
         while len(out) < N:
