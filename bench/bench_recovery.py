@@ -4,8 +4,12 @@ Standing (zero command, 4 s, push over 0.1 s on the pelvis at t = 1 s) and walki
 (0.2 m/s, 8 s, pushes at three phases of one step), bisection on the impulse per
 direction; 'survived' means the robot did not fall. Then the capture-point
 prediction (xi = J / (m omega) beyond the sole edge less the trigger margin: a step
-is needed) against what the simulation did. Run by hand:
-``.venv/bin/python bench/bench_recovery.py`` (a few minutes on one core).
+is needed) against what the simulation did, and the capture bound of a sideways push
+towards the loaded foot (``bounds``: the push-side foot must step out, after the other
+foot has stepped beside it; the ankle holds the capture point at the loaded sole's
+outer edge meanwhile). Run by hand:
+``.venv/bin/python bench/bench_recovery.py [standing] [walking] [theory] [bounds]``
+(a few minutes on one core).
 """
 
 from __future__ import annotations
@@ -14,12 +18,62 @@ import math
 import sys
 
 from zmpwalk.balance.controller import ControllerConfig
+from zmpwalk.footsteps.footstep import StepLimits
 from zmpwalk.online.commands import CommandSchedule
 from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
 from zmpwalk.online.live import WalkerTargets
+from zmpwalk.online.walker import OnlineWalker
 from zmpwalk.robots import load_robot
 from zmpwalk.simulation.closed_loop import Push, simulate_source
 from zmpwalk.simulation.mujoco_model import build_mujoco
+
+
+def capture_bound(mass: float, omega: float, xi0: float, p: float, reach: float, T: float) -> float:
+    """Largest impulse [N s] a step can capture that lands after ``T`` [s] with its sole's
+    outer edge at most at ``reach`` [m], the ankle holding the capture point at ``p``
+    [m] until then, from a capture point ``xi0`` [m]; all along the push (Koolen 2012,
+    eq. 11: xi(T) = p + (xi - p) exp(omega T) <= reach)."""
+    return mass * omega * (p + (reach - p) * math.exp(-omega * T) - xi0)
+
+
+def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: float) -> None:
+    """Sideways pushes towards the loaded foot: the capture bound of the recovery timing."""
+    w, m = sole.width, robot.mass
+    inward = max(limits.min_step_width, w + limits.sole_clearance)
+    p = 0.5 * step_width + 0.5 * w  # the loaded sole's outer edge, from the feet midpoint
+    reach = 0.5 * step_width - inward + limits.max_step_width + 0.5 * w
+    T = 2 * (rec.double_support + rec.single_support)
+    J = capture_bound(m, omega, 0.0, p, reach, T)
+    print(f"standing y: two steps in {T:.2f} s, outer edge {reach:.3f} m: bound {J:.1f} N s")
+    for T in (0.4, 0.5):
+        print(
+            f"  with both steps in {T:.2f} s: {capture_bound(m, omega, 0.0, p, reach, T):.1f} N s"
+        )
+    # walking at 0.2 m/s, pushes of bench 'walking' towards the stance side; the capture
+    # point of the plan at the push from the walker alone (no simulation)
+    base = 0.6 + 3 * 0.8
+    cases = {"early SS -y": (base + 0.1, "-y"), "late SS -y": (base + 0.5, "-y"),
+             "DS y": (base + 0.75, "y")}  # fmt: skip
+    for name, (t, direction) in cases.items():
+        walker = OnlineWalker(QpMpcConfig(com_height=robot.description.com_height),
+                              sole=sole, limits=limits)  # fmt: skip
+        walker.set_command(0.2, 0.0, 0.0)
+        while walker.t < t - 1e-9:
+            walker.update()
+        sign = 1.0 if direction == "y" else -1.0
+        stance = walker.feet()["left" if sign > 0 else "right"]
+        xi0 = sign * float(walker.capture_point()[1])
+        edge = sign * stance.y + 0.5 * w
+        reach_w = sign * stance.y - inward + limits.max_step_width + 0.5 * w
+        # swing lands at the cut (<= walking_single_support from lift-off, >= 1 sample
+        # after the trigger one sample after the push), then double + single support
+        lift = base if name != "DS y" else base + 0.8
+        land = max(min(lift + 0.7, lift + rec.walking_single_support), t + 0.2)
+        out = land + rec.double_support + rec.walking_single_support
+        for label, T in (("recovery timing", out - t), ("0.2 s steps", 0.5)):
+            J = capture_bound(m, omega, xi0, edge, reach_w, T)
+            print(f"walking {name}: outward step {T:.2f} s after the push ({label}): "
+                  f"bound {J:.1f} N s")  # fmt: skip
 
 
 def main() -> None:
@@ -48,7 +102,9 @@ def main() -> None:
                 lo = mid
         return lo
 
-    only = sys.argv[1:] or ["standing", "walking", "theory"]
+    only = sys.argv[1:] or ["standing", "walking", "theory", "bounds"]
+    if "bounds" in only:
+        bounds(robot, omega, sole, StepLimits(), RecoveryConfig(), qp.step_width)
     if "standing" in only:
         for direction in ("x", "-x", "y", "-y"):
             on = largest(0.0, 4.0, 1.0, direction, True)
