@@ -136,8 +136,11 @@ def test_imu_and_ft_noise_filtered(bundled, mj, standard_walk):
     assert not simulate(standard_walk, bundled, ControllerConfig(), mj=mj, sensors=worse).fell
 
 
-def test_latency_of_20_ms_with_predicted_state_and_a_lower_zmp_gain(bundled, mj, standard_walk):
-    cfg = ControllerConfig(gains=StabilizerGains(k_c=4.5, k_p=0.25))
+def test_latency_of_20_ms_with_the_default_gains_scaled_for_the_delay(bundled, mj, standard_walk):
+    """The default gains, k_p lowered from the known delay (delay_gain_scaling), the CoM
+    predicted across it: no fall, the physical ZMP within 40 mm RMS of its reference."""
+    cfg = ControllerConfig()
+    assert cfg.gains == StabilizerGains() and cfg.delay_gain_scaling
     log = simulate(standard_walk, bundled, cfg, mj=mj, sensors=SensorConfig(latency=0.02))
     assert not log.fell
     assert cop_rms(log) <= 0.040

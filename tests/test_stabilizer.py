@@ -11,6 +11,8 @@ from scipy.integrate import solve_ivp
 from zmpwalk.balance.stabilizer import (
     CoMZmpStabilizer,
     StabilizerGains,
+    critical_zmp_gain,
+    delay_scaled_gains,
     error_dynamics,
     lyapunov_matrix,
 )
@@ -121,3 +123,56 @@ def test_errors_bounded_under_bounded_disturbance() -> None:
     # an unstable choice (k_c < k_p) diverges: the bound is not vacuous
     A_bad, _ = error_dynamics(1.0, 2.0, OMEGA)
     assert np.max(np.linalg.eigvals(A_bad).real) > 0
+
+
+def _pade_loop_roots(k_c, k_p, delay, tau_s, tau_f, order=8):
+    """Roots of (1 + tau_f s)(tau_s s^2 + s + k_c) Q(s) - k_p (1 - s^2/omega^2) P(s), with
+    P/Q the (order, order) Pade approximant of exp(-s delay), built here from its formula."""
+    n = order
+    a = [
+        math.factorial(2 * n - i) * math.factorial(n)
+        / (math.factorial(2 * n) * math.factorial(i) * math.factorial(n - i))
+        for i in range(n + 1)
+    ]  # fmt: skip
+    # coefficients in s, highest power first
+    P = np.poly1d([a[i] * (-delay) ** i for i in range(n, -1, -1)])
+    Q = np.poly1d([a[i] * delay**i for i in range(n, -1, -1)])
+    plant = np.poly1d([tau_f, 1.0]) * np.poly1d([tau_s, 1.0, k_c])
+    zmp = np.poly1d([-1.0 / OMEGA**2, 0.0, 1.0])
+    return (plant * Q - k_p * zmp * P).roots
+
+
+@pytest.mark.parametrize("delay", [0.005, 0.015, 0.025, 0.045])
+def test_critical_zmp_gain_is_the_stability_boundary_of_the_pade_loop(delay) -> None:
+    """Just below the critical k_p every root of the Pade-approximated delayed loop lies in
+    the left half plane, just above it one crosses over."""
+    k_c, tau_s, tau_f = 5.0, 0.015, 0.02
+    k = critical_zmp_gain(k_c, OMEGA, delay, tau_s, tau_f)
+    assert 0.0 < k < k_c
+    assert _pade_loop_roots(k_c, 0.99 * k, delay, tau_s, tau_f).real.max() < 0.0
+    assert _pade_loop_roots(k_c, 1.01 * k, delay, tau_s, tau_f).real.max() > 0.0
+
+
+def test_delay_scaled_gains_keep_the_no_delay_gain_margin() -> None:
+    """k_p' / k*(delay + dt) = k_p / k*(dt), k* the boundary found from the Pade roots (by
+    bisection here); k_c unchanged, k_p never raised, lower for a longer delay."""
+    k_c, tau_s, tau_f, dt = 5.0, 0.015, 0.02, 0.005
+
+    def boundary(delay):
+        lo, hi = 1e-3, k_c
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            stable = _pade_loop_roots(k_c, mid, delay, tau_s, tau_f).real.max() < 0.0
+            lo, hi = (mid, hi) if stable else (lo, mid)
+        return lo
+
+    gains = StabilizerGains(5.0, 1.0)
+    assert delay_scaled_gains(gains, OMEGA, 0.0, dt, tau_s, tau_f).k_p == pytest.approx(1.0)
+    previous = 1.0
+    for delay in (0.01, 0.02, 0.04):
+        g = delay_scaled_gains(gains, OMEGA, delay, dt, tau_s, tau_f)
+        assert g.k_c == gains.k_c
+        expected = gains.k_p * boundary(delay + dt) / boundary(dt)
+        assert g.k_p == pytest.approx(expected, rel=1e-3)
+        assert g.k_p < previous
+        previous = g.k_p

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from zmpwalk.balance.estimation import FootSensor, KinematicEstimator, ZmpEstimator
 from zmpwalk.balance.foot_damping import FootDamping, FootDampingGains
-from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains
+from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains, delay_scaled_gains
 from zmpwalk.balance.state_estimation import CoMKalman, EstimatorConfig, OrientationFilter
 from zmpwalk.balance.targets import Anchor, CoMFeedback, PatternTargets, TargetSource, TickTargets
 from zmpwalk.config import Config, param
@@ -112,6 +112,14 @@ class ControllerConfig(Config):
         0.02, "time constant of the first-order low-pass on the measured ZMP (0: none)", "s",
         ge=0.0, cli=False,
     )  # fmt: skip
+    delay_gain_scaling: bool = param(
+        True, "with a measurement delay, lower k_p so that the ZMP loop keeps the gain margin "
+        "it has without one (stabilizer.delay_scaled_gains)", cli=False,
+    )  # fmt: skip
+    servo_lag: float = param(
+        0.015, "time constant of the CoM velocity's response to its command, in the delay "
+        "gain scaling's loop model (identified on the bundled robot)", "s", gt=0.0, cli=False,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -153,7 +161,9 @@ class BalanceController:
         self.config = config or ControllerConfig()
         self.dt = dt = source.dt
         self.z_c = source.com_height
-        self.stabilizer = CoMZmpStabilizer(self.config.gains, self.z_c, source.gravity)
+        self.delay = round(measurement_delay / dt)
+        self.config.gains.check_iss(self.z_c, source.gravity)
+        self.stabilizer = CoMZmpStabilizer(self._gains(), self.z_c, source.gravity)
         self.resolver = KinematicResolver(robot, self.config.resolver)
         g = 1.0 / dt
         self.step_resolver = KinematicResolver(
@@ -169,7 +179,6 @@ class BalanceController:
             if est.com_filter
             else None
         )
-        self.delay = round(measurement_delay / dt)
         self.q_ref = initial_configuration(self.resolver, source.initial())
         self.zmp_filtered: np.ndarray | None = None
         self._zero3 = np.zeros(3)
@@ -188,6 +197,17 @@ class BalanceController:
         # the tick's switches, read once here
         self._stabilizer = self.config.stabilizer
         self._damping = self.config.stabilizer and self.config.foot_damping.enabled
+
+    def _gains(self) -> StabilizerGains:
+        """The configured gains; with a measurement delay and ``delay_gain_scaling``, k_p
+        lowered to keep the no-delay gain margin (:func:`delay_scaled_gains`)."""
+        cfg = self.config
+        if not (self.delay and cfg.delay_gain_scaling):
+            return cfg.gains
+        omega = math.sqrt(self.source.gravity / self.z_c)
+        return delay_scaled_gains(
+            cfg.gains, omega, self.delay * self.dt, self.dt, cfg.servo_lag, cfg.zmp_filter
+        )
 
     def _land_flat(
         self,

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
+from scipy.optimize import brentq
 
 from zmpwalk.config import Config, param
 from zmpwalk.constants import GRAVITY
@@ -104,3 +105,69 @@ def lyapunov_matrix(k_c: float, k_p: float, omega: float) -> np.ndarray:
     """P > 0 with A'P + PA = -I for the error dynamics (exists iff A is Hurwitz)."""
     A, _ = error_dynamics(k_c, k_p, omega)
     return solve_continuous_lyapunov(A.T, -np.eye(2))
+
+
+def delayed_zmp_loop(
+    w: np.ndarray, k_c: float, omega: float, delay: float, servo_lag: float, zmp_filter: float
+) -> np.ndarray:
+    """L(jw) / k_p of the ZMP feedback loop with a measurement delay (see :func:`critical_zmp_gain`).
+
+    ``w`` angular frequencies [rad/s]; ``delay`` [s] (the measurement's age plus the tick a
+    command takes to reach the servos), ``servo_lag`` and ``zmp_filter`` time constants [s].
+    """
+    s = 1j * np.asarray(w, dtype=float)
+    num = -np.exp(-s * delay) * (1.0 - s * s / omega**2)
+    return num / ((1.0 + zmp_filter * s) * (s * (1.0 + servo_lag * s) + k_c))
+
+
+def critical_zmp_gain(
+    k_c: float, omega: float, delay: float, servo_lag: float, zmp_filter: float
+) -> float:
+    """The smallest k_p > 0 at which the delayed ZMP loop loses stability [1/s].
+
+    Model (per axis): the CoM velocity follows the command u through the lag tau_s
+    (``servo_lag``), the ZMP the linear inverted pendulum, the measured ZMP arrives
+    ``delay`` late through the first-order ``zmp_filter``; the CoM feedback k_c is
+    undelayed (the estimate is predicted across the delay). The error e_c then obeys::
+
+        (1 + tau_f s)(tau_s s^2 + s + k_c) - k_p e^{-s tau} (1 - s^2 / omega^2) = 0
+
+    i.e. 1 + k_p L(s) = 0 with L from :func:`delayed_zmp_loop`. The open loop is stable,
+    so the closed loop first loses stability where k_p L(jw) passes through -1 (Nyquist):
+    at the crossings of the negative real axis (w = 0 included), k_p = 1 / |L(jw)|.
+    """
+
+    def loop(x: float) -> complex:
+        return complex(delayed_zmp_loop(np.array([x]), k_c, omega, delay, servo_lag, zmp_filter)[0])
+
+    w = np.logspace(-2.0, 4.0, 20000)
+    L = delayed_zmp_loop(w, k_c, omega, delay, servo_lag, zmp_filter)
+    best = 1.0 / abs(loop(0.0).real)  # w = 0: L(0) = -1 / k_c
+    im = L.imag
+    for i in np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (L.real[:-1] < 0.0)):
+        x = brentq(lambda v: loop(v).imag, w[i], w[i + 1], xtol=1e-12)
+        re = loop(x).real
+        if re < 0.0:
+            best = min(best, -1.0 / re)
+    return best
+
+
+def delay_scaled_gains(
+    gains: StabilizerGains,
+    omega: float,
+    delay: float,
+    dt: float,
+    servo_lag: float,
+    zmp_filter: float,
+) -> StabilizerGains:
+    """``gains`` with k_p scaled to keep the gain margin it has without a delay [s].
+
+    k_p' = k_p k*(delay + dt) / k*(dt), k* from :func:`critical_zmp_gain` (the tick dt is
+    the delay every command has: it reaches the servos at the next tick); k_p is never
+    raised, k_c is kept.
+    """
+    k_c = gains.k_c
+    ratio = critical_zmp_gain(k_c, omega, delay + dt, servo_lag, zmp_filter) / (
+        critical_zmp_gain(k_c, omega, dt, servo_lag, zmp_filter)
+    )
+    return StabilizerGains(k_c, gains.k_p * min(1.0, ratio))
