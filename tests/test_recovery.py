@@ -13,7 +13,7 @@ import pytest
 
 from zmpwalk.balance.controller import ControllerConfig
 from zmpwalk.balance.stabilizer import StabilizerGains
-from zmpwalk.footsteps import straight
+from zmpwalk.footsteps import StepLimits, straight
 from zmpwalk.online.commands import CommandSchedule
 from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
 from zmpwalk.online.live import WalkerTargets
@@ -115,6 +115,34 @@ def test_walking_push_early_in_single_support_needs_a_swing_the_foot_can_make(bu
     first = src.walker.recovery_steps[0]
     assert 0.3 - 1e-9 <= first.t_land - (t - 0.1) <= 0.4 + 1e-9  # cut to at most 0.4 s
     assert first.x > log.com_true[round(t / 0.005), 0] + 0.2  # a long step ahead of the CoM
+
+
+@pytest.mark.parametrize("direction", ["y", "-y"])
+def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, direction):
+    """Pushed sideways, the unloaded foot steps beside the loaded one, then the loaded one
+    steps out: the capture point xi(T) = p + (xi_0 - p) exp(omega T) (Koolen 2012), the
+    ankle holding it at the loaded sole's outer edge p, must lie inside the outward
+    sole when it lands after T = 2 (double + single support). That bounds the impulse
+    (computed here); the robot survives 0.9 of it and falls at 1.1."""
+    d, rc, lim = bundled.description, RecoveryConfig(), StepLimits()
+    omega = math.sqrt(9.81 / d.com_height)
+    w, half = d.soles["left"].shape.width, 0.5 * QpMpcConfig().step_width
+    p = half + 0.5 * w
+    reach = half - max(lim.min_step_width, w) + lim.max_step_width + 0.5 * w
+    T = 2.0 * (rc.double_support + rc.single_support)
+    bound = bundled.mass * omega * (p + (reach - p) * math.exp(-omega * T))
+    print(f"two-step capture bound {bound:.1f} N s")
+    for scale, falls in ((0.9, False), (1.1, True)):
+        src = live(bundled, 0.0, 4.0)
+        log = simulate_source(src, bundled, pushes=(Push(1.0, scale * bound, direction),), mj=mj)
+        assert log.fell is falls, scale
+        if not falls:
+            sign = 1.0 if direction == "y" else -1.0
+            steps = src.walker.recovery_steps
+            assert [s.side for s in steps[:2]] == (
+                ["right", "left"] if sign > 0 else ["left", "right"]
+            )
+            assert sign * steps[1].y > half + 0.1  # the loaded foot stepped out
 
 
 def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):
