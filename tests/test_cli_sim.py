@@ -163,3 +163,25 @@ def test_plan_with_multibody_correction(tmp_path) -> None:
     assert block["passes"] == 2
     assert block["after"]["rms"] < 0.5 * block["before"]["rms"]
     assert os.path.getsize(out / "plan.png") > 10_000
+
+
+def test_latency_lowers_the_applied_zmp_gain_and_says_so(tmp_path) -> None:
+    """--latency: summary.json keeps the configured k_p and reports the one applied, which
+    is the delay-scaled gain of the run's settings (its math: tests/test_stabilizer.py)."""
+    import math
+
+    from zmpwalk.balance.controller import ControllerConfig
+    from zmpwalk.balance.stabilizer import StabilizerGains, delay_scaled_gains
+    from zmpwalk.robots import load_robot
+
+    out = tmp_path / "stand"
+    args = ["stand", "--duration", "1", "--latency", "0.02", "--no-video", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    s = json.loads((out / "summary.json").read_text())
+    assert s["sensors"]["latency"] == 0.02
+    st, cfg = s["stabilizer"], ControllerConfig()
+    omega = math.sqrt(9.81 / load_robot("bundled").description.com_height)
+    want = delay_scaled_gains(StabilizerGains(), omega, 0.02, 0.005, cfg.servo_lag, cfg.zmp_filter)
+    assert st["k_p"] == 1.0 and st["k_p_applied"] == pytest.approx(want.k_p, rel=1e-9)
+    assert st["k_p_applied"] < 0.5

@@ -192,6 +192,8 @@ class StabilizerSummary:
     omega_n: float
     zmp_filter_time_constant: float
     foot_damping: dict[str, Any]
+    k_p_applied: float | None = None
+    """the k_p the run used: k_p, lowered for a measurement delay (delay_gain_scaling)"""
 
 
 @dataclass(frozen=True)
@@ -252,6 +254,7 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
                 "leak_time": fd.leak_time,
                 "unit": "N m s/rad, s",
             },
+            k_p_applied=run.log.gains.k_p if run.log.gains is not None else c.gains.k_p,
         ),
         physics={
             **dataclasses.asdict(sim),

@@ -298,6 +298,7 @@ def simulate_source(
         wall_time=wall,
         pushes=tuple(pushes),
         sensors=loop.sensor_config,
+        gains=loop.controller.stabilizer.gains,
         **arrays,
     )
 

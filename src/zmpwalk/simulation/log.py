@@ -85,6 +85,9 @@ class SimulationLog:
     """the controller's CoM velocity estimate (x, y) [m/s], (K, 2); zero without the filter"""
     sensors: Any = None
     """the :class:`~zmpwalk.simulation.sensors.SensorConfig` the run read its sensors through"""
+    gains: Any = None
+    """the :class:`~zmpwalk.balance.stabilizer.StabilizerGains` the stabilizer applied (the
+    configured ones, k_p lowered for a measurement delay)"""
 
     @property
     def real_time_factor(self) -> float:
