@@ -65,12 +65,15 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
         xi0 = sign * float(walker.capture_point()[1])
         edge = sign * stance.y + 0.5 * w
         reach_w = sign * stance.y - inward + limits.max_step_width + 0.5 * w
-        # swing lands at the cut (<= walking_single_support from lift-off, >= 1 sample
-        # after the trigger one sample after the push), then double + single support
+        # a push out past the stance foot: the swing lands at the cut (<= the quick
+        # single_support from lift-off, >= 1 sample after the trigger one sample after
+        # the push), then double support and a quick step out; with the walking
+        # recovery timing (walking_single_support) instead, for comparison
         lift = base if name != "DS y" else base + 0.8
-        land = max(min(lift + 0.7, lift + rec.walking_single_support), t + 0.2)
-        out = land + rec.double_support + rec.walking_single_support
-        for label, T in (("recovery timing", out - t), ("0.2 s steps", 0.5)):
+        for label, ss in (("quick steps", rec.single_support),
+                          ("walking recovery timing", rec.walking_single_support)):  # fmt: skip
+            land = max(min(lift + 0.7, lift + ss), t + 0.2)
+            T = land + rec.double_support + ss - t
             J = capture_bound(m, omega, xi0, edge, reach_w, T)
             print(f"walking {name}: outward step {T:.2f} s after the push ({label}): "
                   f"bound {J:.1f} N s")  # fmt: skip

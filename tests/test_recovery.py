@@ -117,6 +117,25 @@ def test_walking_push_early_in_single_support_needs_a_swing_the_foot_can_make(bu
     assert first.x > log.com_true[round(t / 0.005), 0] + 0.2  # a long step ahead of the CoM
 
 
+def test_walking_push_out_past_the_stance_foot_lands_the_swing_then_steps_out(bundled, mj):
+    """15 N s towards -y 0.1 s after lift-off at 0.2 m/s, the right foot in stance: the
+    capture point runs out past the right sole, where the left foot cannot go (legs
+    never cross). The swing foot lands at once, short and beside the stance foot, and
+    the right foot steps out in a quick step: the robot survives (the 0.4 s walking
+    recovery timing falls from about 14 N s here, docs/simulation.md)."""
+    t, lift = 0.6 + 3 * 0.8 + 0.1, 0.6 + 3 * 0.8
+    src = live(bundled, 0.2, 6.0)
+    log = simulate_source(src, bundled, pushes=(Push(t, 15.0, "-y"),), mj=mj)
+    assert not log.fell
+    w = src.walker
+    stance = next(f for f in w.landings if f.side == "right" and f.t_land < lift)
+    first, second = w.recovery_steps[:2]
+    assert first.side == "left" and first.t_land - lift <= 0.3 + 1e-9
+    assert first.y - stance.y < 0.15  # beside the stance foot
+    assert second.side == "right" and second.t_land - first.t_land <= 0.3 + 1e-9
+    assert second.y < stance.y - 0.15  # stepped out, the way of the push
+
+
 @pytest.mark.parametrize("direction", ["y", "-y"])
 def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, direction):
     """Pushed sideways, the unloaded foot steps beside the loaded one, then the loaded one

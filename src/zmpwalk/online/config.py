@@ -111,7 +111,10 @@ class RecoveryConfig(Config):
     ``steps`` steps without a new trigger. A standing step starts from rest beside the
     other foot and is short, so it can be quick; a walking one cuts a swing under
     way, and cutting it to one MPC sample asks the swing foot for hundreds of m/s^2
-    and lands hard, so it is slower (bisection figures in docs/online_walking.md).
+    and lands hard, so it is slower. A walking push out past the stance foot, where
+    the swing foot cannot go, is met with the quick standing timing instead: the
+    swing lands beside the stance foot and the stance foot steps out soon
+    (bisection figures and capture bounds in docs/simulation.md).
     """
 
     stepping: bool = param(

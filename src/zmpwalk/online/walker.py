@@ -157,6 +157,7 @@ class OnlineWalker:
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)
         self._estimate: CoMState | None = None
         self._recovering = 0  # recovery steps left (0: none)
+        self._quick = False  # walking recovery with quick steps (a push out past the stance)
         self._t_trigger = 0.0
         self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
         self._z_t0 = 0
@@ -374,13 +375,14 @@ class OnlineWalker:
         """At a replan: restart from the estimate when its capture point strays from the plan's."""
         rc = self.recovery
         assert rc is not None and self._estimate is not None
-        err = float(np.linalg.norm(self.capture_point(self._estimate) - self.capture_point()))
+        d = self.capture_point(self._estimate) - self.capture_point()
+        err = float(np.linalg.norm(d))
         if err <= rc.feedback_threshold:
             return
         self.set_state(self._estimate)
         self.n_feedback += 1
         if rc.stepping and self._mode == "walking" and err > rc.step_threshold:
-            self._begin_recovery("walking")
+            self._begin_recovery("walking", quick=self._towards_stance(d, err))
             if self._kind == "ss" and self._pl is not None:
                 # land sooner: at most the recovery single support from lift-off, and at
                 # least one sample from now (a whole number of samples)
@@ -390,17 +392,29 @@ class OnlineWalker:
                     self._pl = self._pk + left * self._s
                     self._retime_lift()
 
-    def _begin_recovery(self, why: str) -> None:
+    def _towards_stance(self, d: np.ndarray, err: float) -> bool:
+        """Whether a capture-point error ``d`` (world) points out past the stance foot,
+        away from the swing side (more than 60 deg off the walking direction)."""
+        st = self._stance
+        out = 1.0 if st.side == "left" else -1.0
+        lateral = -math.sin(st.yaw) * d[0] + math.cos(st.yaw) * d[1]
+        return out * lateral > 0.5 * err * math.sqrt(3.0)
+
+    def _begin_recovery(self, why: str, quick: bool = False) -> None:
         assert self.recovery is not None
         if not self._recovering:
             self._t_trigger = self.t
-            # the steps keep the timing of what started them (standing: quick steps)
-            self._n_ds, self._n_ss = self._rec_walk if why == "walking" else self._rec
+            # the steps keep the timing of what started them (standing: quick steps);
+            # walking, a push out past the stance foot needs the stance foot to step out
+            # soon: the swing lands at once, quick steps follow
+            self._n_ds, self._n_ss = self._rec_walk if why == "walking" and not quick else self._rec
+            self._quick = why == "walking" and quick
         self.triggers.append((self.t, why))
         self._recovering = self.recovery.steps
 
     def _end_recovery(self) -> None:
         self._recovering = 0
+        self._quick = False
         self._n_ds, self._n_ss = self._nominal
 
     def _retime_lift(self) -> None:
@@ -557,7 +571,7 @@ class OnlineWalker:
             remaining_ss = ns
         else:
             remaining_ss = n_now - e
-            if remaining_ss == 1 and self._target is not None:
+            if remaining_ss == 1 and self._target is not None and not self._quick:
                 K = 3  # the landing is one sample away: keep it where it was planned
         land: list[int] = []
         m = 1
