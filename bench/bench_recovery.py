@@ -8,7 +8,8 @@ is needed) against what the simulation did, and the capture bound of a sideways 
 towards the loaded foot (``bounds``: the push-side foot must step out, after the other
 foot has stepped beside it; the ankle holds the capture point at the loaded sole's
 outer edge meanwhile). Run by hand:
-``.venv/bin/python bench/bench_recovery.py [standing] [walking] [theory] [bounds]``
+``.venv/bin/python bench/bench_recovery.py [standing] [walking] [theory] [bounds]
+[FIELD=VALUE ...]`` (RecoveryConfig overrides)
 (a few minutes on one core).
 """
 
@@ -87,10 +88,17 @@ def main() -> None:
     sole = d.soles["left"].shape
     omega = math.sqrt(9.81 / d.com_height)
 
+    # RecoveryConfig overrides on the command line, e.g. quick_outward=false
+    # walking_single_support=0.2 (the comparison columns of docs/simulation.md)
+    overrides = {
+        k: (v.lower() == "true") if v.lower() in ("true", "false") else float(v)
+        for k, v in (a.split("=", 1) for a in sys.argv[1:] if "=" in a)
+    }
+
     def run(vx, duration, push, stepping):
         src = WalkerTargets(
             CommandSchedule.constant(vx, 0.0, 0.0), duration, qp, sole=sole,
-            recovery=RecoveryConfig(stepping=stepping),
+            recovery=RecoveryConfig(stepping=stepping, **overrides),
         )  # fmt: skip
         log = simulate_source(src, robot, ControllerConfig(), pushes=(push,), mj=mj)
         return log, src
@@ -105,7 +113,7 @@ def main() -> None:
                 lo = mid
         return lo
 
-    only = sys.argv[1:] or ["standing", "walking", "theory", "bounds"]
+    only = [a for a in sys.argv[1:] if "=" not in a] or ["standing", "walking", "theory", "bounds"]
     if "bounds" in only:
         bounds(robot, omega, sole, StepLimits(), RecoveryConfig(), qp.step_width)
     if "standing" in only:

@@ -106,7 +106,6 @@ def test_walking_push_early_in_single_support_needs_a_swing_the_foot_can_make(bu
     peaks at 10/sqrt(3) * 0.27 / 0.1^2 = 156 m/s^2 (computed here), the foot lands hard
     and the robot falls. The walking recovery timing (0.4 s from lift-off) survives."""
     J, t = 25.0, 0.6 + 3 * 0.8 + 0.1
-    assert 10.0 / math.sqrt(3.0) * 0.27 / 0.1**2 > 150.0
     quick = live(bundled, 0.2, 5.5, walking_single_support=0.2)
     assert simulate_source(quick, bundled, pushes=(Push(t, J, "x"),), mj=mj).fell
     src = live(bundled, 0.2, 5.5)
@@ -147,7 +146,7 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
     omega = math.sqrt(9.81 / d.com_height)
     w, half = d.soles["left"].shape.width, 0.5 * QpMpcConfig().step_width
     p = half + 0.5 * w
-    reach = half - max(lim.min_step_width, w) + lim.max_step_width + 0.5 * w
+    reach = half - max(lim.min_step_width, w + lim.sole_clearance) + lim.max_step_width + 0.5 * w
     T = 2.0 * (rc.double_support + rc.single_support)
     bound = bundled.mass * omega * (p + (reach - p) * math.exp(-omega * T))
     print(f"two-step capture bound {bound:.1f} N s")
@@ -191,3 +190,17 @@ def test_latency_of_20_ms_with_the_default_gains_scaled_for_the_delay(bundled, m
     log = simulate(standard_walk, bundled, cfg, mj=mj, sensors=SensorConfig(latency=0.02))
     assert not log.fell
     assert cop_rms(log) <= 0.040
+
+
+def test_latency_of_20_ms_with_gains_set_by_hand_and_no_scaling(bundled, mj, standard_walk):
+    """delay_gain_scaling off applies the gains as given: k_c 4.5, k_p 0.25 by hand also
+    keep the ZMP within 40 mm RMS at 20 ms; k_p 1 as given does not (about 90 mm)."""
+    sensors = SensorConfig(latency=0.02)
+    hand = ControllerConfig(gains=StabilizerGains(k_c=4.5, k_p=0.25), delay_gain_scaling=False)
+    log = simulate(standard_walk, bundled, hand, mj=mj, sensors=sensors)
+    assert not log.fell and cop_rms(log) <= 0.040
+    assert log.gains == hand.gains
+    raw = simulate(
+        standard_walk, bundled, ControllerConfig(delay_gain_scaling=False), mj=mj, sensors=sensors
+    )
+    assert raw.fell or cop_rms(raw) > 0.060

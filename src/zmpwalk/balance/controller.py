@@ -113,8 +113,8 @@ class ControllerConfig(Config):
         ge=0.0, cli=False,
     )  # fmt: skip
     delay_gain_scaling: bool = param(
-        True, "with a measurement delay, lower k_p so that the ZMP loop keeps the gain margin "
-        "it has without one (stabilizer.delay_scaled_gains)", cli=False,
+        True, "with --latency, lower k_p so that the ZMP loop keeps the gain margin the gains "
+        "have without a delay (k_p set by hand is lowered too; off: the gains as given)",
     )  # fmt: skip
     servo_lag: float = param(
         0.015, "time constant of the CoM velocity's response to its command, in the delay "
@@ -199,11 +199,12 @@ class BalanceController:
         self._damping = self.config.stabilizer and self.config.foot_damping.enabled
 
     def _gains(self) -> StabilizerGains:
-        """The configured gains; with a measurement delay and ``delay_gain_scaling``, k_p
-        lowered to keep the no-delay gain margin (:func:`delay_scaled_gains`)."""
+        """The configured gains; with a measurement delay, ``delay_gain_scaling`` and the CoM
+        filter (whose prediction across the delay the loop model assumes), k_p lowered to
+        keep the no-delay gain margin (:func:`delay_scaled_gains`)."""
         cfg = self.config
-        if not (self.delay and cfg.delay_gain_scaling):
-            return cfg.gains
+        if not (self.delay and cfg.delay_gain_scaling and cfg.estimator.com_filter):
+            return cfg.gains  # (the model predicts the CoM across the delay: the filter)
         omega = math.sqrt(self.source.gravity / self.z_c)
         return delay_scaled_gains(
             cfg.gains, omega, self.delay * self.dt, self.dt, cfg.servo_lag, cfg.zmp_filter

@@ -110,7 +110,7 @@ def lyapunov_matrix(k_c: float, k_p: float, omega: float) -> np.ndarray:
 def delayed_zmp_loop(
     w: np.ndarray, k_c: float, omega: float, delay: float, servo_lag: float, zmp_filter: float
 ) -> np.ndarray:
-    """L(jw) / k_p of the ZMP feedback loop with a measurement delay (see :func:`critical_zmp_gain`).
+    """L(jw) of the delayed ZMP feedback loop, k_p factored out (:func:`critical_zmp_gain`).
 
     ``w`` angular frequencies [rad/s]; ``delay`` [s] (the measurement's age plus the tick a
     command takes to reach the servos), ``servo_lag`` and ``zmp_filter`` time constants [s].
@@ -160,7 +160,7 @@ def delay_scaled_gains(
     servo_lag: float,
     zmp_filter: float,
 ) -> StabilizerGains:
-    """``gains`` with k_p scaled to keep the gain margin it has without a delay [s].
+    """``gains`` with k_p scaled to keep the gain margin it has without a ``delay`` [s].
 
     k_p' = k_p k*(delay + dt) / k*(dt), k* from :func:`critical_zmp_gain` (the tick dt is
     the delay every command has: it reaches the servos at the next tick); k_p is never

@@ -84,6 +84,7 @@ PHYSICS = tuple(
 SENSORS = (
     *(FieldOption(SensorConfig, f.name, "sensors") for f, p in params(SensorConfig) if p.cli),
     FieldOption(RecoveryConfig, "stepping", "simulation"),
+    FieldOption(ControllerConfig, "delay_gain_scaling", "sensors"),
 )
 PUSHES = (
     FieldOption(Push, "time", "pushes", multiple=True),
@@ -275,6 +276,7 @@ def run_settings(
         gains=StabilizerGains(**values.of(StabilizerGains, STABILIZER)),
         foot_damping=FootDampingGains(**values.of(FootDampingGains, STABILIZER)),
         arm_motion=ArmMotion(**values.of(ArmMotion, STABILIZER)) if dance else None,
+        delay_gain_scaling=values["delay_gain_scaling"],
     )
     return RunSettings(
         pattern=pattern,

@@ -143,6 +143,10 @@ class RecoveryConfig(Config):
         0.1, "double support of a recovery step (and before the first one)", "s", gt=0.0,
         cli=False,
     )  # fmt: skip
+    quick_outward: bool = param(
+        True, "walking: meet a push out past the stance foot with quick steps (the "
+        "standing recovery's timing; off: walking_single_support)", cli=False,
+    )  # fmt: skip
     steps: int = param(
         2, "walking: recovery steps after the last trigger", "", ge=1, integer=True, cli=False
     )

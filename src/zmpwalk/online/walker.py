@@ -382,7 +382,8 @@ class OnlineWalker:
         self.set_state(self._estimate)
         self.n_feedback += 1
         if rc.stepping and self._mode == "walking" and err > rc.step_threshold:
-            self._begin_recovery("walking", quick=self._towards_stance(d, err))
+            quick = rc.quick_outward and self._towards_stance(d, err)
+            self._begin_recovery("walking", quick=quick)
             if self._kind == "ss" and self._pl is not None:
                 # land sooner: at most the recovery single support from lift-off, and at
                 # least one sample from now (a whole number of samples)
@@ -393,8 +394,9 @@ class OnlineWalker:
                     self._retime_lift()
 
     def _towards_stance(self, d: np.ndarray, err: float) -> bool:
-        """Whether a capture-point error ``d`` (world) points out past the stance foot,
-        away from the swing side (more than 60 deg off the walking direction)."""
+        """Whether a capture-point error ``d`` (world) points out past the stance foot:
+        within 30 deg of the stance sole's outward lateral direction (away from the swing
+        side)."""
         st = self._stance
         out = 1.0 if st.side == "left" else -1.0
         lateral = -math.sin(st.yaw) * d[0] + math.cos(st.yaw) * d[1]
@@ -406,7 +408,9 @@ class OnlineWalker:
             self._t_trigger = self.t
             # the steps keep the timing of what started them (standing: quick steps);
             # walking, a push out past the stance foot needs the stance foot to step out
-            # soon: the swing lands at once, quick steps follow
+            # soon: the swing lands at once, quick steps follow, and until the recovery
+            # ends every landing may be re-placed up to its last sample (a re-trigger
+            # keeps the timing the first trigger chose)
             self._n_ds, self._n_ss = self._rec_walk if why == "walking" and not quick else self._rec
             self._quick = why == "walking" and quick
         self.triggers.append((self.t, why))

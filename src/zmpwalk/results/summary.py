@@ -193,7 +193,8 @@ class StabilizerSummary:
     zmp_filter_time_constant: float
     foot_damping: dict[str, Any]
     k_p_applied: float | None = None
-    """the k_p the run used: k_p, lowered for a measurement delay (delay_gain_scaling)"""
+    """the k_p the run used: k_p, lowered for a measurement delay (delay_gain_scaling);
+    None with the stabilizer off"""
 
 
 @dataclass(frozen=True)
@@ -254,7 +255,13 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
                 "leak_time": fd.leak_time,
                 "unit": "N m s/rad, s",
             },
-            k_p_applied=run.log.gains.k_p if run.log.gains is not None else c.gains.k_p,
+            k_p_applied=(
+                None
+                if not c.stabilizer
+                else run.log.gains.k_p
+                if run.log.gains is not None
+                else c.gains.k_p
+            ),
         ),
         physics={
             **dataclasses.asdict(sim),
