@@ -162,7 +162,6 @@ class BalanceController:
         self.dt = dt = source.dt
         self.z_c = source.com_height
         self.delay = round(measurement_delay / dt)
-        self.config.gains.check_iss(self.z_c, source.gravity)
         self.stabilizer = CoMZmpStabilizer(self._gains(), self.z_c, source.gravity)
         self.resolver = KinematicResolver(robot, self.config.resolver)
         g = 1.0 / dt
@@ -205,6 +204,7 @@ class BalanceController:
         cfg = self.config
         if not (self.delay and cfg.delay_gain_scaling and cfg.estimator.com_filter):
             return cfg.gains  # (the model predicts the CoM across the delay: the filter)
+        cfg.gains.check_iss(self.z_c, self.source.gravity)  # as configured, before scaling
         omega = math.sqrt(self.source.gravity / self.z_c)
         return delay_scaled_gains(
             cfg.gains, omega, self.delay * self.dt, self.dt, cfg.servo_lag, cfg.zmp_filter

@@ -255,13 +255,7 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
                 "leak_time": fd.leak_time,
                 "unit": "N m s/rad, s",
             },
-            k_p_applied=(
-                None
-                if not c.stabilizer
-                else run.log.gains.k_p
-                if run.log.gains is not None
-                else c.gains.k_p
-            ),
+            k_p_applied=(run.log.gains or c.gains).k_p if c.stabilizer else None,
         ),
         physics={
             **dataclasses.asdict(sim),
