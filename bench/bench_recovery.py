@@ -69,11 +69,14 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
         # a push out past the stance foot: the swing lands at the cut (<= the quick
         # single_support from lift-off, >= 1 sample after the trigger one sample after
         # the push), then double support and a quick step out; with the walking
-        # recovery timing (walking_single_support) instead, for comparison
+        # recovery timing (walking_single_support, >= min_landing_time after the
+        # trigger) instead, for comparison
         lift = base if name != "DS y" else base + 0.8
-        for label, ss in (("quick steps", rec.single_support),
-                          ("walking recovery timing", rec.walking_single_support)):  # fmt: skip
-            land = max(min(lift + 0.7, lift + ss), t + 0.2)
+        for label, ss, lead in (
+            ("quick steps", rec.single_support, 0.1),
+            ("walking recovery timing", rec.walking_single_support, rec.min_landing_time),
+        ):
+            land = max(min(lift + 0.7, lift + ss), t + 0.1 + lead)
             T = land + rec.double_support + ss - t
             J = capture_bound(m, omega, xi0, edge, reach_w, T)
             print(f"walking {name}: outward step {T:.2f} s after the push ({label}): "

@@ -213,6 +213,15 @@ def test_commands_beyond_the_limits_are_refused() -> None:
     w.set_command(vx_max, 0.0, 0.0)
 
 
+def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
+    from zmpwalk.online.config import RecoveryConfig
+
+    for name in ("single_support", "walking_single_support", "min_landing_time"):
+        with pytest.raises(InvalidParameter) as info:
+            OnlineWalker(recovery=RecoveryConfig(**{name: 0.15}))
+        assert info.value.field == name and "whole multiple" in str(info.value)
+
+
 def test_command_file(tmp_path) -> None:
     good = tmp_path / "cmd.csv"
     good.write_text("t,vx,vy,wz\n0,0.2,0,0\n2.5,0,0.1,0\n")
@@ -271,3 +280,39 @@ def test_standing_recovery_step_of_one_sample(single_support) -> None:
     first = w.recovery_steps[0]
     assert first.t_land - t0 == pytest.approx(0.1 + single_support, abs=0.006)
     assert first.x > 0.05
+
+
+def test_push_to_the_swing_side_one_sample_before_touch_down_lengthens_the_swing() -> None:
+    """A measured +0.4 m/s towards the swing side when the swing has one MPC sample left:
+    the landing is put off to min_landing_time (0.2 s) after the trigger, so that the QP
+    can still move it out; the swing height rises again and touches down at rest (its
+    velocity the finite difference of its height throughout)."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    w = OnlineWalker(recovery=RecoveryConfig())
+    w.set_command(0.2, 0.0, 0.0)
+    for _ in range(int(3.0 / 0.005)):
+        w.update()
+    while w.phase == "double" or w._pl is None or w._pk != w._pl - w._s:
+        st = w.state
+        w.update()
+        w.observe(CoMState(st[0], st[1]))
+    swing = "left" if w.phase == "right" else "right"
+    out = 1.0 if swing == "left" else -1.0
+    planned = w.planned_footsteps[0]
+    st, t0 = w.state, w.t
+    w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4 * out])))
+    ticks = [w.update()]
+    while ticks[-1].phase != "double":
+        st = w.state
+        w.observe(CoMState(st[0], st[1]))
+        ticks.append(w.update())
+    landed = w.landings[-1]
+    assert landed.side == swing and landed.t_land - t0 >= 0.2 - 1e-9
+    assert out * (landed.y - planned.y) > 0.05  # moved out
+    z = np.array([getattr(t, f"{swing}_foot")[2] for t in ticks])
+    vz = np.array([getattr(t, f"{swing}_foot_vel")[2] for t in ticks])
+    assert z[:-1].min() > 0.0 and z[-1] == pytest.approx(0.0, abs=1e-9)
+    assert z.max() > 0.4 * w.config.step_height  # lifted again to move out
+    assert vz[-1] == pytest.approx(0.0, abs=1e-6)
+    np.testing.assert_allclose(np.diff(z), 0.5 * (vz[1:] + vz[:-1]) * 0.005, atol=2e-5)

@@ -104,15 +104,17 @@ def test_walking_push_early_in_single_support_needs_a_swing_the_foot_can_make(bu
     """25 N s forward 0.1 s after lift-off at 0.2 m/s. Cutting the swing to 0.2 s from
     lift-off lands it one MPC sample after the trigger: a quintic over 0.27 m in 0.1 s
     peaks at 10/sqrt(3) * 0.27 / 0.1^2 = 156 m/s^2 (computed here), the foot lands hard
-    and the robot falls. The walking recovery timing (0.4 s from lift-off) survives."""
+    and the robot falls. The walking recovery timing (0.3 s from lift-off, at least
+    0.2 s after the trigger) survives."""
     J, t = 25.0, 0.6 + 3 * 0.8 + 0.1
-    quick = live(bundled, 0.2, 5.5, walking_single_support=0.2)
+    quick = live(bundled, 0.2, 5.5, walking_single_support=0.2, min_landing_time=0.1)
     assert simulate_source(quick, bundled, pushes=(Push(t, J, "x"),), mj=mj).fell
     src = live(bundled, 0.2, 5.5)
     log = simulate_source(src, bundled, pushes=(Push(t, J, "x"),), mj=mj)
     assert not log.fell
     first = src.walker.recovery_steps[0]
-    assert 0.3 - 1e-9 <= first.t_land - (t - 0.1) <= 0.4 + 1e-9  # cut to at most 0.4 s
+    assert first.t_land - first.t_trigger == pytest.approx(0.2, abs=1e-6)  # not sooner
+    assert first.t_land - (t - 0.1) <= 0.4 + 1e-9  # from lift-off: cut from 0.7 s
     assert first.x > log.com_true[round(t / 0.005), 0] + 0.2  # a long step ahead of the CoM
 
 
@@ -120,8 +122,8 @@ def test_walking_push_out_past_the_stance_foot_lands_the_swing_then_steps_out(bu
     """15 N s towards -y 0.1 s after lift-off at 0.2 m/s, the right foot in stance: the
     capture point runs out past the right sole, where the left foot cannot go (legs
     never cross). The swing foot lands at once, short and beside the stance foot, and
-    the right foot steps out in a quick step: the robot survives (the 0.4 s walking
-    recovery timing falls from about 14 N s here, docs/simulation.md)."""
+    the right foot steps out in a quick step: the robot survives (the walking recovery
+    timing, quick_outward off, falls from about 14 N s here, docs/simulation.md)."""
     t, lift = 0.6 + 3 * 0.8 + 0.1, 0.6 + 3 * 0.8
     src = live(bundled, 0.2, 6.0)
     log = simulate_source(src, bundled, pushes=(Push(t, 15.0, "-y"),), mj=mj)
@@ -133,6 +135,30 @@ def test_walking_push_out_past_the_stance_foot_lands_the_swing_then_steps_out(bu
     assert first.y - stance.y < 0.15  # beside the stance foot
     assert second.side == "right" and second.t_land - first.t_land <= 0.3 + 1e-9
     assert second.y < stance.y - 0.15  # stepped out, the way of the push
+
+
+def test_walking_push_to_the_swing_side_late_in_single_support_lengthens_the_swing(bundled, mj):
+    """20 N s towards +y 0.5 s into a left swing at 0.2 m/s: at the trigger, one MPC
+    sample later, the swing has one sample left and its landing is fixed; landing there,
+    the robot falls. Put off by a sample (min_landing_time 0.2 s), the landing moves
+    out: the left foot lands wide, its outer edge beyond the capture point
+    xi = c + c'/omega (computed here from MuJoCo's CoM) at touch-down, and it survives."""
+    J, lift = 20.0, 0.6 + 3 * 0.8
+    omega = math.sqrt(9.81 / bundled.description.com_height)
+    half_sole = 0.5 * bundled.description.soles["left"].shape.width
+    push = (Push(lift + 0.5, J, "y"),)
+    fixed = live(bundled, 0.2, 6.0, min_landing_time=0.1)
+    assert simulate_source(fixed, bundled, pushes=push, mj=mj).fell
+    src = live(bundled, 0.2, 6.0)
+    log = simulate_source(src, bundled, pushes=push, mj=mj)
+    assert not log.fell
+    first = src.walker.recovery_steps[0]
+    stance = next(f for f in src.walker.landings if f.side == "right" and f.t_land < lift)
+    assert first.side == "left" and first.t_land - first.t_trigger >= 0.2 - 1e-9
+    assert first.y - stance.y > QpMpcConfig().step_width + 0.1  # wide
+    k = round(first.t_land / 0.005)
+    xi = log.com_true[k, 1] + log.com_vel_true[k, 1] / omega
+    assert first.y + half_sole > xi  # the capture point inside the landed sole
 
 
 @pytest.mark.parametrize("direction", ["y", "-y"])

@@ -104,8 +104,10 @@ class RecoveryConfig(Config):
     Pratt 2006; Koolen 2012) xi = c + c'/omega with its plan's at every replan. Above
     ``feedback_threshold`` it replans from the estimate. Standing, a capture point within
     ``capture_margin`` of the support polygon's edge (or outside it) starts recovery
-    steps; walking, a capture-point error above ``step_threshold`` does, and cuts the
-    current single support short. Recovery steps last ``single_support`` +
+    steps; walking, a capture-point error above ``step_threshold`` does, and retimes the
+    current single support: at most ``walking_single_support`` from lift-off, at least
+    ``min_landing_time`` after the trigger (so that the QP can still move a landing
+    that was one sample away). Recovery steps last ``single_support`` +
     ``double_support`` standing and ``walking_single_support`` + ``double_support``
     walking; standing, they end when a step lands beside the other foot, walking after
     ``steps`` steps without a new trigger. A standing step starts from rest beside the
@@ -136,8 +138,13 @@ class RecoveryConfig(Config):
         0.2, "single support of a recovery step from standing", "s", gt=0.0, cli=False
     )
     walking_single_support: float = param(
-        0.4, "single support of a recovery step while walking (the current swing is cut "
+        0.3, "single support of a recovery step while walking (the current swing is cut "
         "to it, counted from lift-off)", "s", gt=0.0, cli=False,
+    )  # fmt: skip
+    min_landing_time: float = param(
+        0.2, "walking: the swing a push interrupts lands at least this long after the "
+        "trigger (lengthened if need be; quick steps land one sample after it)", "s",
+        gt=0.0, cli=False,
     )  # fmt: skip
     double_support: float = param(
         0.1, "double support of a recovery step (and before the first one)", "s", gt=0.0,

@@ -142,7 +142,11 @@ class OnlineWalker:
         )
         self._nominal = (self._n_ds, self._n_ss)
         self._rec = self._rec_walk = self._nominal
+        self._n_lead = 1
         if recovery is not None:
+            self._n_lead = _check_period_multiple(
+                "min_landing_time", recovery.min_landing_time, "T", T
+            )
             n_ds = _check_period_multiple("double_support", recovery.double_support, "T", T)
             self._rec = (
                 n_ds,
@@ -161,6 +165,8 @@ class OnlineWalker:
         self._t_trigger = 0.0
         self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
         self._z_t0 = 0
+        self._z_rise = 0.0  # [m] a lengthened swing's lift over its quintic (at mid-time)
+        self._z_span = 1.0  # [s] the retimed height profile's duration
         self.recovery_steps: list[RecoveryStep] = []
         """every recovery step that landed, in order"""
         self.triggers: list[tuple[float, str]] = []
@@ -383,15 +389,20 @@ class OnlineWalker:
         self.n_feedback += 1
         if rc.stepping and self._mode == "walking" and err > rc.step_threshold:
             quick = rc.quick_outward and self._towards_stance(d, err)
+            first = not self._recovering
             self._begin_recovery("walking", quick=quick)
             if self._kind == "ss" and self._pl is not None:
-                # land sooner: at most the recovery single support from lift-off, and at
-                # least one sample from now (a whole number of samples)
+                # land at most the recovery single support from lift-off and, at the
+                # first trigger, at least min_landing_time from now (quick steps: one
+                # sample), so that the landing can still move; whole samples
                 e = self._pk // self._s
-                left = max(1, min(self._pl // self._s - e, self._n_ss - e))
-                if self._pk + left * self._s < self._pl:
-                    self._pl = self._pk + left * self._s
-                    self._retime_lift()
+                least = 1 if quick or not first else self._n_lead
+                left = max(least, min(self._pl // self._s - e, self._n_ss - e))
+                pl = self._pk + left * self._s
+                if pl != self._pl:
+                    rise = pl > self._pl
+                    self._pl = pl
+                    self._retime_lift(rise=rise)
 
     def _towards_stance(self, d: np.ndarray, err: float) -> bool:
         """Whether a capture-point error ``d`` (world) points out past the stance foot:
@@ -421,14 +432,18 @@ class OnlineWalker:
         self._quick = False
         self._n_ds, self._n_ss = self._nominal
 
-    def _retime_lift(self) -> None:
-        """The swing height from its state now to touch-down (0, at rest) at the new landing."""
+    def _retime_lift(self, rise: bool = False) -> None:
+        """The swing height from its state now to touch-down (0, at rest) at the new landing;
+        ``rise``: lifted by half the step height at mid-time (a lengthened swing, which may
+        be near the ground now and must clear it while it moves out)."""
         dt = self.config.dt
         z, vz = float(self._swing_pose[2]), float(self._swing_vel[2])
         assert self._pl is not None
         D = (self._pl - self._pk) * dt
         self._z_coef = _quintic(np.array([z]), np.array([vz]), np.zeros(1), np.zeros(1), D)
         self._z_t0 = self._pk
+        self._z_span = D
+        self._z_rise = 0.5 * self.config.step_height if rise else 0.0
 
     # ------------------------------------------------------------------- tick
     def update(self, measured: CoMState | None = None) -> WalkerTick:
@@ -715,8 +730,14 @@ class OnlineWalker:
             tz2 = tz * tz
             zw = np.array([1.0, tz, tz2, tz2 * tz, tz2 * tz2, tz2 * tz2 * tz])
             zd = np.array([0.0, 1.0, 2.0 * tz, 3.0 * tz2, 4.0 * tz2 * tz, 5.0 * tz2 * tz2])
-            z = max(0.0, float(zw @ self._z_coef[:, 0]))
+            z = float(zw @ self._z_coef[:, 0])
             vz = float(zd @ self._z_coef[:, 0])
+            if self._z_rise:  # + rise * 64 s^3 (1 - s)^3, s = tz / D: no end changes
+                D = self._z_span
+                sz = min(1.0, tz / D)
+                z += self._z_rise * 64.0 * sz**3 * (1.0 - sz) ** 3
+                vz += self._z_rise * 192.0 * sz * sz * (1.0 - sz) ** 2 * (1.0 - 2.0 * sz) / D
+            z = max(0.0, z)
         else:
             # lift profile h(s) = 64 s^3 (1 - s)^3 (swing_foot.lift_profile), s = time / t_ss
             t_ss = (self._pl or self._n_ss * self._s) * dt
