@@ -141,11 +141,23 @@ def main() -> None:
         edge = sole.length / 2
         print(f"capture point xi = J / (m omega), omega {omega:.2f} 1/s; step predicted when "
               f"xi > {edge:.3f} - {margin:.3f} m")  # fmt: skip
-        for J in (5.0, 10.0, 12.0, 14.0, 16.0, 20.0, 25.0):
+        print("where: the capture point at the first landing, predicted from the push "
+              "(impulse at its middle, the ankle at the sole's front edge: xi(t) = p + "
+              "(xi_0 - p) exp(omega t)) and simulated (MuJoCo's c + c'/omega)")  # fmt: skip
+        for J in (5.0, 10.0, 12.0, 14.0, 16.0, 20.0, 25.0, 30.0):
             log, src = run(0.0, 3.0, Push(1.0, J, "x"), True)
             xi = J / (robot.mass * omega)
             steps = src.walker.recovery_steps
-            first = f"first step x {steps[0].x:.3f} m" if steps else "no step"
+            first = "no step"
+            if steps:
+                t = steps[0].t_land
+                k = round(t / (log.t[1] - log.t[0]))
+                sim = log.com_true[k, 0] + log.com_vel_true[k, 0] / omega
+                pred = "inside the sole"  # the ankle alone could hold it there
+                if xi > edge:
+                    pred = f"{edge + (xi - edge) * math.exp(omega * (t - 1.05)):.3f}"
+                first = (f"first step x {steps[0].x:.3f} m at {t:.2f} s, xi there predicted "
+                         f"{pred}, simulated {sim:.3f} m")  # fmt: skip
             print(f"J {J:5.1f} N s: xi {xi:.3f} m, predicted {'step' if xi > edge - margin else 'no step'}, "
                   f"simulated {len(steps)} steps ({first}), fell={log.fell}", flush=True)  # fmt: skip
 
