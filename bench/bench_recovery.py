@@ -8,8 +8,8 @@ is needed) against what the simulation did, and the capture bound of a sideways 
 towards the loaded foot (``bounds``: the push-side foot must step out, after the other
 foot has stepped beside it; the ankle holds the capture point at the loaded sole's
 outer edge meanwhile). Run by hand:
-``.venv/bin/python bench/bench_recovery.py [standing] [walking] [theory] [bounds]
-[FIELD=VALUE ...]`` (RecoveryConfig overrides)
+``.venv/bin/python bench/bench_recovery.py [standing] [walking] [grid] [theory]
+[bounds] [FIELD=VALUE ...]`` (RecoveryConfig overrides)
 (a few minutes on one core).
 """
 
@@ -116,7 +116,9 @@ def main() -> None:
                 lo = mid
         return lo
 
-    only = [a for a in sys.argv[1:] if "=" not in a] or ["standing", "walking", "theory", "bounds"]
+    only = [a for a in sys.argv[1:] if "=" not in a] or [
+        "standing", "walking", "grid", "theory", "bounds"
+    ]  # fmt: skip
     if "bounds" in only:
         bounds(robot, omega, sole, StepLimits(), RecoveryConfig(), qp.step_width)
     if "standing" in only:
@@ -136,6 +138,24 @@ def main() -> None:
                 for dr in ("x", "-x", "y", "-y")
             ]
             print(f"walking {name:8s} (t = {t:.2f} s): " + ", ".join(row) + " N s", flush=True)
+    if "grid" in only:
+        # less sensitive to single outcomes: 15 / 20 / 25 / 30 N s at each phase and
+        # 0.05 s before and after it (144 runs), survivals of 3 per impulse
+        base = 0.6 + 3 * 0.8
+        phases = {"early SS": base + 0.1, "late SS": base + 0.5, "DS": base + 0.75}
+        total = 0
+        for name, t in phases.items():
+            row = []
+            for dr in ("x", "-x", "y", "-y"):
+                n = [
+                    sum(not run(0.2, 8.0, Push(t + o, J, dr), True)[0].fell
+                        for o in (-0.05, 0.0, 0.05))
+                    for J in (15.0, 20.0, 25.0, 30.0)
+                ]  # fmt: skip
+                total += sum(n)
+                row.append(f"{dr}: {'/'.join(map(str, n))}")
+            print(f"grid {name:8s}: " + ", ".join(row), flush=True)
+        print(f"grid: {total} of 144 survived")
     if "theory" in only:
         margin = RecoveryConfig().capture_margin
         edge = sole.length / 2
