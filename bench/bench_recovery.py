@@ -91,8 +91,8 @@ def main() -> None:
     sole = d.soles["left"].shape
     omega = math.sqrt(9.81 / d.com_height)
 
-    # RecoveryConfig overrides on the command line, e.g. quick_outward=false
-    # walking_single_support=0.2 (the comparison columns of docs/simulation.md)
+    # RecoveryConfig overrides on the command line, e.g. walking_single_support=0.4
+    # min_landing_time=0.1 (the comparison columns of docs/simulation.md)
     overrides = {
         k: (v.lower() == "true") if v.lower() in ("true", "false") else float(v)
         for k, v in (a.split("=", 1) for a in sys.argv[1:] if "=" in a)
@@ -120,7 +120,13 @@ def main() -> None:
         "standing", "walking", "grid", "theory", "bounds"
     ]  # fmt: skip
     if "bounds" in only:
-        bounds(robot, omega, sole, StepLimits(), RecoveryConfig(), qp.step_width)
+        rec = RecoveryConfig(**overrides)
+        bounds(robot, omega, sole, StepLimits(), rec, qp.step_width)
+        # the widest stance the bundled legs hold with the pelvis over one foot
+        # (docs/simulation.md: hip 0.534 m above the ankle, straight leg 0.60 m)
+        reach = StepLimits(max_step_width=0.09 + math.sqrt(0.60**2 - 0.534**2))
+        print(f"with max_step_width {reach.max_step_width:.2f} m:")
+        bounds(robot, omega, sole, reach, rec, qp.step_width)
     if "standing" in only:
         for direction in ("x", "-x", "y", "-y"):
             on = largest(0.0, 4.0, 1.0, direction, True)
@@ -157,7 +163,7 @@ def main() -> None:
             print(f"grid {name:8s}: " + ", ".join(row), flush=True)
         print(f"grid: {total} of 144 survived")
     if "theory" in only:
-        margin = RecoveryConfig().capture_margin
+        margin = RecoveryConfig(**overrides).capture_margin
         edge = sole.length / 2
         print(f"capture point xi = J / (m omega), omega {omega:.2f} 1/s; step predicted when "
               f"xi > {edge:.3f} - {margin:.3f} m")  # fmt: skip

@@ -103,7 +103,7 @@ def test_walking_push_in_late_single_support_recovered_by_steps(bundled, mj):
 def test_walking_push_early_in_single_support_needs_a_swing_the_foot_can_make(bundled, mj):
     """25 N s forward 0.1 s after lift-off at 0.2 m/s. Cutting the swing to 0.2 s from
     lift-off lands it one MPC sample after the trigger: a quintic over 0.27 m in 0.1 s
-    peaks at 10/sqrt(3) * 0.27 / 0.1^2 = 156 m/s^2 (computed here), the foot lands hard
+    peaks at 10/sqrt(3) * 0.27 / 0.1^2 = 156 m/s^2, the foot lands hard
     and the robot falls. The walking recovery timing (0.3 s from lift-off, at least
     0.2 s after the trigger) survives."""
     J, t = 25.0, 0.6 + 3 * 0.8 + 0.1

@@ -105,12 +105,13 @@ class RecoveryConfig(Config):
     ``feedback_threshold`` it replans from the estimate. Standing, a capture point within
     ``capture_margin`` of the support polygon's edge (or outside it) starts recovery
     steps; walking, a capture-point error above ``step_threshold`` does, and retimes the
-    current single support: at most ``walking_single_support`` from lift-off, at least
-    ``min_landing_time`` after the trigger (so that the QP can still move a landing
-    that was one sample away). Recovery steps last ``single_support`` +
+    current single support: at most ``walking_single_support`` from lift-off and, at
+    a recovery's first trigger, at least ``min_landing_time`` after it (two samples or
+    more let the QP still move a landing that was one sample away). All times are
+    whole multiples of the MPC sampling period. Recovery steps last ``single_support`` +
     ``double_support`` standing and ``walking_single_support`` + ``double_support``
     walking; standing, they end when a step lands beside the other foot, walking after
-    ``steps`` steps without a new trigger. A standing step starts from rest beside the
+    ``steps`` landings without a new trigger (the interrupted swing's included). A standing step starts from rest beside the
     other foot and is short, so it can be quick; a walking one cuts a swing under
     way, and cutting it to one MPC sample asks the swing foot for hundreds of m/s^2
     and lands hard, so it is slower. A walking push out past the stance foot, where
@@ -143,7 +144,7 @@ class RecoveryConfig(Config):
     )  # fmt: skip
     min_landing_time: float = param(
         0.2, "walking: the swing a push interrupts lands at least this long after the "
-        "trigger (lengthened if need be; quick steps land one sample after it)", "s",
+        "recovery's first trigger (lengthened if need be; quick steps: one sample)", "s",
         gt=0.0, cli=False,
     )  # fmt: skip
     double_support: float = param(

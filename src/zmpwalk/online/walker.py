@@ -73,7 +73,8 @@ class WalkerTick(NamedTuple):
 
 
 class RecoveryStep(NamedTuple):
-    """A recovery step: when it was decided [s], its side, and where it landed (world)."""
+    """A recovery step: when its recovery was first triggered [s], when it landed [s],
+    its side, and where it landed (world)."""
 
     t_trigger: float
     t_land: float
