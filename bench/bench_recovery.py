@@ -28,6 +28,11 @@ from zmpwalk.robots import load_robot
 from zmpwalk.simulation.closed_loop import Push, simulate_source
 from zmpwalk.simulation.mujoco_model import build_mujoco
 
+LIFT = 0.6 + 3 * 0.8
+"""[s] a lift-off of the walk at 0.2 m/s: 0.6 s transfer, steps every 0.8 s (0.7 + 0.1)"""
+PHASES = {"early SS": LIFT + 0.1, "late SS": LIFT + 0.5, "DS": LIFT + 0.75}
+"""[s] the pushes' times: 0.1 and 0.5 s after that lift-off, and in the double support"""
+
 
 def capture_bound(mass: float, omega: float, xi0: float, p: float, reach: float, T: float) -> float:
     """Largest impulse [N s] a step can capture that lands after ``T`` [s] with its sole's
@@ -52,9 +57,8 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
         )
     # walking at 0.2 m/s, pushes of bench 'walking' towards the stance side; the capture
     # point of the plan at the push from the walker alone (no simulation)
-    base = 0.6 + 3 * 0.8
-    cases = {"early SS -y": (base + 0.1, "-y"), "late SS -y": (base + 0.5, "-y"),
-             "DS y": (base + 0.75, "y")}  # fmt: skip
+    cases = {"early SS -y": (PHASES["early SS"], "-y"), "late SS -y": (PHASES["late SS"], "-y"),
+             "DS y": (PHASES["DS"], "y")}  # fmt: skip
     for name, (t, direction) in cases.items():
         walker = OnlineWalker(QpMpcConfig(com_height=robot.description.com_height),
                               sole=sole, limits=limits)  # fmt: skip
@@ -71,7 +75,7 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
         # the push), then double support and a quick step out; with the walking
         # recovery timing (walking_single_support, >= min_landing_time after the
         # trigger) instead, for comparison
-        lift = base if name != "DS y" else base + 0.8
+        lift = LIFT if name != "DS y" else LIFT + 0.8
         for label, ss, lead in (
             ("quick steps", rec.single_support, 0.1),
             ("walking recovery timing", rec.walking_single_support, rec.min_landing_time),
@@ -134,11 +138,7 @@ def main() -> None:
             print(f"standing {direction:>2s}: with steps {on:5.1f} N s, ankle only {off:5.1f} N s",
                   flush=True)  # fmt: skip
     if "walking" in only:
-        # first landing of the walk at 0.2 m/s: 0.6 s transfer + 0.7 s single support;
-        # the steps repeat every 0.8 s: early SS 0.1 s after lift-off, late 0.5 s, DS
-        base = 0.6 + 3 * 0.8
-        phases = {"early SS": base + 0.1, "late SS": base + 0.5, "DS": base + 0.75}
-        for name, t in phases.items():
+        for name, t in PHASES.items():
             row = [
                 f"{dr}: {largest(0.2, 8.0, t, dr, True, 40.0):4.1f}"
                 for dr in ("x", "-x", "y", "-y")
@@ -147,10 +147,8 @@ def main() -> None:
     if "grid" in only:
         # less sensitive to single outcomes: 15 / 20 / 25 / 30 N s at each phase and
         # 0.05 s before and after it (144 runs), survivals of 3 per impulse
-        base = 0.6 + 3 * 0.8
-        phases = {"early SS": base + 0.1, "late SS": base + 0.5, "DS": base + 0.75}
         total = 0
-        for name, t in phases.items():
+        for name, t in PHASES.items():
             row = []
             for dr in ("x", "-x", "y", "-y"):
                 n = [

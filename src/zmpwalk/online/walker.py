@@ -107,6 +107,14 @@ def _quintic(
     return c
 
 
+def _lift(s: float) -> tuple[float, float]:
+    """The lift profile h(s) = 64 s^3 (1 - s)^3 and dh/ds at one s (clipped to [0, 1]):
+    :func:`zmpwalk.reference.swing_foot.lift_profile` on a float, for the control tick."""
+    s = min(1.0, max(0.0, s))
+    r = 1.0 - s
+    return 64.0 * s**3 * r**3, 192.0 * s * s * r * r * (1.0 - 2.0 * s)
+
+
 class OnlineWalker:
     """Velocity-commanded walking with footsteps placed by the walking QP.
 
@@ -733,19 +741,15 @@ class OnlineWalker:
             zd = np.array([0.0, 1.0, 2.0 * tz, 3.0 * tz2, 4.0 * tz2 * tz, 5.0 * tz2 * tz2])
             z = float(zw @ self._z_coef[:, 0])
             vz = float(zd @ self._z_coef[:, 0])
-            if self._z_rise:  # + rise * 64 s^3 (1 - s)^3, s = tz / D: no end changes
-                D = self._z_span
-                sz = min(1.0, tz / D)
-                z += self._z_rise * 64.0 * sz**3 * (1.0 - sz) ** 3
-                vz += self._z_rise * 192.0 * sz * sz * (1.0 - sz) ** 2 * (1.0 - 2.0 * sz) / D
+            if self._z_rise:  # + rise h(tz / D): no change at either end
+                h, dh = _lift(tz / self._z_span)
+                z += self._z_rise * h
+                vz += self._z_rise * dh / self._z_span
             z = max(0.0, z)
         else:
-            # lift profile h(s) = 64 s^3 (1 - s)^3 (swing_foot.lift_profile), s = time / t_ss
             t_ss = (self._pl or self._n_ss * self._s) * dt
-            sg = min(1.0, self._pk * dt / t_ss)
-            r = 1.0 - sg
+            h, dh = _lift(self._pk * dt / t_ss)
             H = self.config.step_height
-            z = H * 64.0 * sg**3 * r**3
-            vz = H * 192.0 * sg * sg * r * r * (1.0 - 2.0 * sg) / t_ss
+            z, vz = H * h, H * dh / t_ss
         self._swing_pose = np.array([p[0], p[1], z, p[2]])
         self._swing_vel = np.array([v[0], v[1], vz, v[2]])
