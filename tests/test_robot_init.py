@@ -11,7 +11,8 @@ import pytest
 import yaml
 
 from zmpwalk.exceptions import KinematicsError, RobotDescriptionError
-from zmpwalk.footsteps import straight
+from zmpwalk.footsteps import sideways, straight
+from zmpwalk.footsteps.footstep import StepLimits
 from zmpwalk.kinematics.joint_trajectory import resolve_pattern
 from zmpwalk.pattern import PatternConfig, generate_pattern
 from zmpwalk.robots import BUNDLED, RobotModel, derive, load_description
@@ -105,11 +106,11 @@ def test_derived_settings_of_the_bundled_robot(tmp_path: Path, bundled: RobotMod
     (pinocchio), a reach between the step it walks (0.30 m) and the one it falls at (0.35 m)."""
     path = _description(
         tmp_path, URDF, com_height=None, step_width=None, step_length=None,
-        max_step_length=None, servo=None,
+        max_step_length=None, max_step_width=None, servo=None,
     )  # fmt: skip
     d = load_description(path)
     assert set(d.derived) == {"com_height", "step_width", "step_length", "max_step_length",
-                              "servo_kp", "servo_kd"}  # fmt: skip
+                              "max_step_width", "servo_kp", "servo_kd"}  # fmt: skip
     bundled.update(bundled.q_nominal)
     sole = bundled.frame_pose(bundled.sole_frame_ids["left"])[0]
     assert d.com_height == pytest.approx(bundled.com[2] - sole[2], abs=1e-3)
@@ -118,6 +119,47 @@ def test_derived_settings_of_the_bundled_robot(tmp_path: Path, bundled: RobotMod
     assert d.step_length == pytest.approx(np.floor(50 * d.max_step_length) / 100)
     assert d.servo_kp == pytest.approx(3.0e4 * 0.71 / 0.60, rel=0.01)  # 45.8 kg, 0.71 m legs
     assert d.servo_kd / d.servo_kp == pytest.approx(400 / 3e4, rel=0.01)
+
+
+def _sidestep(robot: RobotModel, stance: float, width: float, to_left: bool):
+    """Resolve a sidestep out to ``stance`` [m] between the sole centres and back to ``width``."""
+    d = robot.description
+    shift = (stance - width) * (1.0 if to_left else -1.0)
+    cfg = PatternConfig(
+        com_height=d.com_height, sole=d.soles["left"].shape, limits=StepLimits(max_step_width=3.0)
+    )
+    return resolve_pattern(generate_pattern(sideways(1, shift, width), cfg), robot)
+
+
+def test_derived_max_step_width_is_the_widest_sidestep_the_legs_resolve(tmp_path: Path) -> None:
+    """Derived without the setting: a sidestep out to it resolves to both sides inside the
+    joint limits, knees bent >= 0.2 rad; 2 cm wider (past the bisection's 1 cm and the
+    floor to the centimetre) a hip roll or an ankle reaches its limit (the resolver refuses)."""
+    d = load_description(_description(tmp_path, URDF, max_step_width=None))
+    assert d.derived == {"max_step_width"}
+    robot = RobotModel(d)
+    assert d.step_width < d.max_step_width < d.step_width + 0.6  # no wider than a leg
+    for to_left in (True, False):
+        traj = _sidestep(robot, d.max_step_width, d.step_width, to_left)
+        assert traj.errors.joint_limit_violation == 0.0
+        for knee in ("left_knee", "right_knee"):
+            iq = robot.model.joints[robot.model.getJointId(knee)].idx_q
+            assert traj.q[:, iq].min() >= derive.KNEE_MARGIN
+    refused = 0
+    for to_left in (True, False):
+        try:
+            _sidestep(robot, d.max_step_width + 0.02, d.step_width, to_left)
+        except KinematicsError as e:
+            assert "joint limits" in str(e) or "cannot follow" in str(e)
+            refused += 1
+    assert refused >= 1
+
+
+def test_a_step_width_past_max_step_width_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(
+        RobotDescriptionError, match=r"step_width: must be <= max_step_width = 0\.3 m, got 0\.35"
+    ):
+        load_description(_description(tmp_path, URDF, step_width=0.35, max_step_width=0.3))
 
 
 def test_a_step_the_legs_cannot_reach_is_refused(bundled: RobotModel) -> None:

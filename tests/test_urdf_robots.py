@@ -179,3 +179,48 @@ def test_talos_parent_offset_soles_plan_as_its_sole_links(tmp_path: Path) -> Non
     a, b = resolve_pattern(pattern, made), resolve_pattern(pattern, given)
     assert np.max(np.abs(a.q[:, :3] - b.q[:, :3])) < 1e-9
     assert np.max(np.abs(a.q - b.q)) < 1e-9
+
+
+def test_icub_sidesteps_within_its_derived_width_and_is_refused_past_it(tmp_path: Path) -> None:
+    """iCub's legs (hip roll limit 0.30 rad) hold a far narrower stance than the default
+    0.45 m plan limit: init derives max_step_width from a sidestep's resolution, the
+    online walker's vy limit follows from it, and an online sidestep walk at that limit
+    resolves inside the joint limits and walks; the default width let a 0.15 m/s command
+    through to a joint-limit refusal at resolution."""
+    from zmpwalk.exceptions import KinematicsError
+    from zmpwalk.footsteps.footstep import StepLimits
+    from zmpwalk.online.commands import CommandSchedule
+    from zmpwalk.online.config import QpMpcConfig
+    from zmpwalk.online.source import OnlineWalk
+    from zmpwalk.online.walker import OnlineWalker
+    from zmpwalk.simulation.mujoco_model import SimulationConfig
+
+    result = write_description(_erd() / URDFS["icub"], tmp_path / "icub.yaml")
+    assert result.description is not None
+    assert "max_step_width:" in (tmp_path / "icub.yaml").read_text()
+    robot = RobotModel(load_description(tmp_path / "icub.yaml"))
+    d = robot.description
+    assert d.step_width < d.max_step_width < StepLimits().max_step_width
+    sole = d.soles["left"].shape
+
+    def settings(limits: StepLimits) -> RunSettings:
+        return RunSettings(
+            pattern=PatternConfig(com_height=d.com_height, sole=sole, limits=limits),
+            simulation=SimulationConfig(kp=d.servo_kp, kd=d.servo_kd),
+            video=False,
+        )
+
+    own = StepLimits(max_step_length=d.max_step_length, max_step_width=d.max_step_width)
+    qp = QpMpcConfig(com_height=d.com_height, step_width=d.step_width)
+    vy_max = OnlineWalker(qp, sole=sole, limits=own).command_limits()[1]
+    lo = max(own.min_step_width, sole.width)  # soles side by side, touching
+    assert vy_max == pytest.approx((d.max_step_width - lo) / (2 * 0.8))
+    walk = OnlineWalk(CommandSchedule.constant(0.0, vy_max, 0.0), 6.0, qp=qp)
+    run = simulate_run(walk, settings(own), robot)
+    assert run.planned.joints is not None
+    assert run.planned.joints.errors.joint_limit_violation == 0.0
+    assert not run.log.fell
+    assert run.log.com_true[-1, 1] - run.log.com_true[0, 1] > 0.1  # it walked sideways
+    fast = OnlineWalk(CommandSchedule.constant(0.0, 0.15, 0.0), 6.0, qp=qp)
+    with pytest.raises(KinematicsError, match="joint limits"):
+        simulate_run(fast, settings(StepLimits(max_step_length=d.max_step_length)), robot)

@@ -222,7 +222,9 @@ def pattern_config(values: Values, controller: str, robot: RobotDescription) -> 
         gait=GaitConfig(**values.of(GaitConfig, PATTERN)),
         tracker=tracker_cls(**values.of(tracker_cls, CONTROLLER)),
         sole=robot.soles["left"].shape,
-        limits=StepLimits(max_step_length=robot.max_step_length),
+        limits=StepLimits(
+            max_step_length=robot.max_step_length, max_step_width=robot.max_step_width
+        ),
     )
 
 

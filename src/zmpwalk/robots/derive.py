@@ -15,6 +15,10 @@ origin, upright:
   every joint inside its limits and each knee bent at least :data:`KNEE_MARGIN`
   the nominal way (a straight knee is a singularity: the walk stops tracking),
   by bisection to about 1 cm.
+- **max_step_width** (:func:`side_reach`): the widest stance (lateral distance of
+  the sole centres) a sidestep reaches at ``com_height`` (default timing: the lead
+  foot steps out, the other closes), to either side, under the same conditions as
+  ``max_step_length``, by bisection to about 1 cm.
 - **step_length**: half of ``max_step_length``, to the centimetre below.
 - **servo gains**: those measured on the bundled robot (kp 3e4 N m/rad, kd 400
   N m s/rad for 45.8 kg and 0.60 m legs) scaled with mass x leg length (the
@@ -25,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +37,7 @@ import pinocchio as pin
 
 from zmpwalk.constants import SIDES
 from zmpwalk.exceptions import RobotDescriptionError
+from zmpwalk.footsteps.footstep import FootstepPlan, StepLimits
 from zmpwalk.robots.description import RobotDescription
 from zmpwalk.robots.model import RobotModel
 
@@ -216,17 +222,20 @@ def nominal_measures(robot: RobotModel) -> tuple[float, float]:
     return height, width
 
 
-def walk_reaches(robot: RobotModel, length: float, com_height: float, width: float) -> bool:
-    """Whether a two-step walk of ``length`` [m] steps resolves with the knees bent (module doc)."""
+def _resolves(robot: RobotModel, plan: FootstepPlan, com_height: float) -> bool:
+    """Whether ``plan`` resolves at ``com_height`` inside the joint limits with both knees
+    bent at least :data:`KNEE_MARGIN` the nominal way."""
     from zmpwalk.exceptions import ZmpwalkError
-    from zmpwalk.footsteps import straight
     from zmpwalk.kinematics.joint_trajectory import resolve_pattern
     from zmpwalk.pattern import PatternConfig, generate_pattern
 
-    cfg = PatternConfig(com_height=com_height, sole=robot.description.soles["left"].shape)
+    # the widths probed lie past the plan's default limit: only the legs may refuse them
+    probe = StepLimits(max_step_width=3.0)
+    cfg = PatternConfig(
+        com_height=com_height, sole=robot.description.soles["left"].shape, limits=probe
+    )
     try:
-        pattern = generate_pattern(straight(2, length, width), cfg)
-        traj = resolve_pattern(pattern, robot)
+        traj = resolve_pattern(generate_pattern(plan, cfg), robot)
     except ZmpwalkError:
         return False
     m = robot.model
@@ -238,16 +247,45 @@ def walk_reaches(robot: RobotModel, length: float, com_height: float, width: flo
     return True
 
 
+def walk_reaches(robot: RobotModel, length: float, com_height: float, width: float) -> bool:
+    """Whether a two-step walk of ``length`` [m] steps resolves with the knees bent (module doc)."""
+    from zmpwalk.footsteps import straight
+
+    return _resolves(robot, straight(2, length, width), com_height)
+
+
+def sidestep_reaches(robot: RobotModel, stance: float, com_height: float, width: float) -> bool:
+    """Whether a sidestep out to ``stance`` [m] between the sole centres (from ``width``,
+    then closing to it) resolves with the knees bent, to the left and to the right."""
+    from zmpwalk.footsteps import sideways
+
+    shift = stance - width
+    return all(_resolves(robot, sideways(1, s, width), com_height) for s in (shift, -shift))
+
+
+def _bisect(ok: Callable[[float], bool], lo: float, hi: float, iterations: int) -> float:
+    """The largest value in [lo, hi] that ``ok`` accepts, ``ok(lo)`` assumed (bisection)."""
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
 def reach(robot: RobotModel, com_height: float, width: float, iterations: int = 7) -> float:
     """Longest step [m] (bisection to ~1 cm) the legs walk at ``com_height``; 0 if none."""
     leg = leg_geometry(robot, "left").length
-    lo, hi = 0.0, 1.2 * leg
     if not walk_reaches(robot, 0.02, com_height, width):
         return 0.0
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if walk_reaches(robot, mid, com_height, width) else (lo, mid)
-    return lo
+    return _bisect(lambda x: walk_reaches(robot, x, com_height, width), 0.0, 1.2 * leg, iterations)
+
+
+def side_reach(robot: RobotModel, com_height: float, width: float, iterations: int = 7) -> float:
+    """Widest stance [m] (bisection to ~1 cm) a sidestep from ``width`` reaches at
+    ``com_height``; ``width`` itself if none wider."""
+    leg = leg_geometry(robot, "left").length
+    return _bisect(
+        lambda w: sidestep_reaches(robot, w, com_height, width), width, width + leg, iterations
+    )
 
 
 def servo_gains(robot: RobotModel) -> tuple[float, float]:
@@ -307,11 +345,20 @@ def _derive(
         values["step_width"] = step_width
     if "max_step_length" in missing:
         values["max_step_length"] = math.floor(reach(robot, com_height, step_width) * 100) / 100
+    if "max_step_width" in missing:
+        wide = math.floor(side_reach(robot, com_height, step_width) * 100) / 100
+        values["max_step_width"] = max(step_width, wide)
     max_step = float(values.get("max_step_length", desc.max_step_length))  # type: ignore[arg-type]
     if max_step <= 0.0:
         raise RobotDescriptionError(
             f"com_height: the legs walk no step at {com_height:g} m with the knees bent "
             f">= {KNEE_MARGIN:g} rad inside the joint limits; lower com_height or give nominal_posture"
+        )
+    max_width = float(values.get("max_step_width", desc.max_step_width))  # type: ignore[arg-type]
+    if step_width > max_width:
+        raise RobotDescriptionError(
+            f"max_step_width: must be >= step_width = {step_width:g} m (the nominal posture's), "
+            f"got {max_width:g}"
         )
     if "step_length" in missing:
         values["step_length"] = math.floor(50 * max_step) / 100

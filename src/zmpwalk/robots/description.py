@@ -17,6 +17,7 @@ Schema (see ``robots/bundled/humanoid.yaml``)::
     step_width: 0.2              # optional: lateral distance of the sole centres [m]
     step_length: 0.2             # optional: default step length [m]
     max_step_length: 0.3         # optional: largest step the legs reach at com_height [m]
+    max_step_width: 0.4          # optional: widest stance a sidestep reaches [m]
     servo: {kp: 30000, kd: 400}  # optional: MuJoCo joint servo gains [N m/rad], [N m s/rad]
     limbs:                       # each an independent chain from the body
       - {name: left_leg, end_frame: l_sole, task: pose, joints: [...]}
@@ -29,7 +30,7 @@ Joints of no limb are held at the nominal posture.
 Settings marked optional are derived from the robot when absent
 (:mod:`zmpwalk.robots.derive`; :attr:`RobotDescription.derived` names them):
 the CoM height of the nominal posture, the sole distance of the nominal posture,
-the step the legs reach at that CoM height, servo gains scaled with mass and leg
+the step and the sidestep stance the legs reach at that CoM height, servo gains scaled with mass and leg
 length, and without ``nominal_posture`` a bent-knee posture inside the joint limits.
 """
 
@@ -105,6 +106,9 @@ class RobotDescription:
     """default step length of a walk [m]"""
     max_step_length: float = 0.4
     """largest step length the legs reach at ``com_height`` [m] (the plan's limit)"""
+    max_step_width: float = 0.45
+    """widest lateral distance between the sole centres a sidestep reaches at
+    ``com_height`` [m] (the plan's limit: sideways walking, recovery steps)"""
     servo_kp: float = 3.0e4
     """MuJoCo joint servo stiffness [N m/rad]"""
     servo_kd: float = 400.0
@@ -149,7 +153,10 @@ def example_robot_data_dir() -> Path:
     return path
 
 
-SETTINGS = ("com_height", "step_width", "step_length", "max_step_length", "servo_kp", "servo_kd")
+SETTINGS = (
+    "com_height", "step_width", "step_length", "max_step_length", "max_step_width", "servo_kp",
+    "servo_kd",
+)  # fmt: skip
 """the per-robot settings a description may give and zmpwalk otherwise derives"""
 
 
@@ -291,6 +298,7 @@ _BOUNDS = {
     "step_width": (0.02, 1.5),
     "step_length": (0.0, 1.5),
     "max_step_length": (0.01, 1.5),
+    "max_step_width": (0.02, 1.5),
     "servo_kp": (1.0, 1e7),
     "servo_kd": (0.0, 1e6),
 }
@@ -299,7 +307,7 @@ _BOUNDS = {
 def _settings(data: dict[str, Any], where: str) -> dict[str, float]:
     """The per-robot settings the file gives, checked against their bounds."""
     out: dict[str, float] = {}
-    for key in ("com_height", "step_width", "step_length", "max_step_length"):
+    for key in ("com_height", "step_width", "step_length", "max_step_length", "max_step_width"):
         if key in data:
             out[key] = _require(data, key, float, where)
     servo = data.get("servo")
@@ -320,5 +328,10 @@ def _settings(data: dict[str, Any], where: str) -> dict[str, float]:
         raise RobotDescriptionError(
             f"{where}.step_length: must be <= max_step_length = {out['max_step_length']:g} m, "
             f"got {out['step_length']:g}"
+        )
+    if out.get("step_width", 0.0) > out.get("max_step_width", math.inf):
+        raise RobotDescriptionError(
+            f"{where}.step_width: must be <= max_step_width = {out['max_step_width']:g} m, "
+            f"got {out['step_width']:g}"
         )
     return out

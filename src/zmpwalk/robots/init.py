@@ -456,11 +456,13 @@ def _yaml(
             f"step_width: {desc.step_width:g}         # sole distance in the nominal posture",
             f"step_length: {desc.step_length:g}        # default step: half of max_step_length",
             f"max_step_length: {desc.max_step_length:g}    # longest 2-step walk resolved with the knees bent >= 0.2 rad",
+            f"max_step_width: {desc.max_step_width:g}     # widest sidestep stance resolved the same way",
             f"servo: {{kp: {desc.servo_kp:g}, kd: {desc.servo_kd:g}}}  # bundled robot's gains x mass x leg length",
         ]
     else:
         lines.append(
-            "# com_height, step_width, step_length, max_step_length, servo: derived at load when absent"
+            "# com_height, step_width, step_length, max_step_length, max_step_width, servo: derived "
+            "at load when absent"
         )
     lines.append("soles:                     # frames zmpwalk creates on the foot links")
     for side in SIDES:

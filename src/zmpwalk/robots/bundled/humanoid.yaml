@@ -9,6 +9,8 @@ step_width: 0.2            # lateral distance between the sole centres of a walk
 step_length: 0.2           # default step length [m]
 max_step_length: 0.32       # longest step the legs follow at com_height with the knees bent
                            # >= 0.2 rad (zmpwalk.robots.derive.reach) [m]
+max_step_width: 0.45        # widest stance of a step [m]; a sidestep resolves to 0.47 m
+                           # the same way (zmpwalk.robots.derive.side_reach)
 servo: {kp: 30000.0, kd: 400.0}  # MuJoCo joint servos [N m/rad], [N m s/rad], measured to walk
 soles:
   left:  {frame: left_sole,  length: 0.22, width: 0.12, ankle_ft_frame: left_ankle_ft}

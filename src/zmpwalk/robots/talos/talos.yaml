@@ -9,6 +9,8 @@ step_width: 0.2            # lateral distance between the sole centres of a walk
 step_length: 0.2           # default step length [m]
 max_step_length: 0.38       # longest step the legs follow at com_height with the knees bent
                            # >= 0.2 rad (zmpwalk.robots.derive.reach) [m]
+max_step_width: 0.55        # widest sidestep stance resolved the same way
+                           # (zmpwalk.robots.derive.side_reach) [m]
 servo: {kp: 30000.0, kd: 400.0}  # MuJoCo joint servos [N m/rad], [N m s/rad], measured to walk
 soles:
   left:  {frame: left_sole_link,  length: 0.20, width: 0.12, ankle_ft_frame: leg_left_6_link}
