@@ -162,3 +162,36 @@ def test_ctrl_c_mid_run_leaves_no_result(tmp_path) -> None:
     assert proc.returncode != 0
     assert "Traceback" not in err
     assert not out.exists() or not [p for p in out.iterdir()]
+
+
+def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> None:
+    """A description's max_step_width (0.3 m here, the bundled robot's legs otherwise) is
+    the plan's lateral limit on the command line: the online vy limit is
+    (0.3 - 0.12) / (2 x 0.8 s) = 0.1125 m/s, and a footprint 0.35 m out is refused."""
+    import yaml
+
+    from zmpwalk.robots import BUNDLED
+
+    data = yaml.safe_load(BUNDLED.read_text())
+    data["urdf"] = str(BUNDLED_URDF)
+    data["max_step_width"] = 0.3
+    robot = tmp_path / "narrow.yaml"
+    robot.write_text(yaml.safe_dump(data))
+    runner = CliRunner()
+    args = ["plan", "--robot", str(robot), "--duration", "3"]
+    ok = runner.invoke(app, [*args, "--velocity", "0,0.11,0", "--out", str(tmp_path / "a")])
+    assert ok.exit_code == 0, ok.output
+    refused = runner.invoke(app, [*args, "--velocity", "0,0.12,0", "--out", str(tmp_path / "b")])
+    assert refused.exit_code == 2
+    assert "vy" in refused.output and "0.1125" in refused.output.replace("\n", "")
+    assert not (tmp_path / "b").exists()
+    plan = tmp_path / "wide.yaml"
+    plan.write_text(
+        "footsteps:\n  - {side: left, x: 0, y: 0.1}\n  - {side: right, x: 0, y: -0.1}\n"
+        "  - {side: left, x: 0, y: 0.25}\n  - {side: right, x: 0, y: 0.05}\n"
+    )
+    wide = runner.invoke(
+        app, ["plan", "--robot", str(robot), "--footsteps", str(plan), "--out", str(tmp_path / "c")]
+    )
+    assert wide.exit_code == 2
+    assert "exceeds max_step_width 0.3 m" in wide.output

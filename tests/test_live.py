@@ -67,3 +67,28 @@ def test_a_command_past_the_limits_is_refused(drive) -> None:
     vx_max = drive.live.limits()[0]
     with pytest.raises(InvalidParameter, match="vx"):
         drive.set_command(1.5 * vx_max, 0.0, 0.0)
+
+
+def test_a_drive_stands_at_the_robots_step_width_inside_its_max_step_width(tmp_path) -> None:
+    """A robot whose widest stance (0.18 m) is below the walker's default step width (0.2 m)
+    drives: the walker stands at the robot's step width, and its vy limit is that of the
+    robot's limits, (0.18 - 0.12) / (2 x 0.8 s)."""
+    import yaml
+
+    from zmpwalk.robots import BUNDLED, RobotModel, load_description
+    from zmpwalk.viewer.live import LiveRun
+
+    data = yaml.safe_load(BUNDLED.read_text())
+    data["urdf"] = str(BUNDLED.parent / "humanoid.urdf")
+    data.update(step_width=0.15, max_step_width=0.18)
+    (tmp_path / "narrow.yaml").write_text(yaml.safe_dump(data))
+    robot = RobotModel(load_description(tmp_path / "narrow.yaml"))
+    d = robot.description
+    cfg = PatternConfig(com_height=d.com_height, sole=d.soles["left"].shape, limits=d.step_limits())
+    live = LiveRun(robot, RunSettings(pattern=cfg, video=False))
+    feet = live.source.walker.feet()
+    assert feet["left"].y - feet["right"].y == pytest.approx(0.15)
+    assert live.limits()[1] == pytest.approx((0.18 - 0.12) / 1.6)
+    for _ in range(100):
+        live.step()
+    assert not live.fell

@@ -155,11 +155,20 @@ def test_derived_max_step_width_is_the_widest_sidestep_the_legs_resolve(tmp_path
     assert refused >= 1
 
 
-def test_a_step_width_past_max_step_width_is_refused(tmp_path: Path) -> None:
-    with pytest.raises(
-        RobotDescriptionError, match=r"step_width: must be <= max_step_width = 0\.3 m, got 0\.35"
-    ):
-        load_description(_description(tmp_path, URDF, step_width=0.35, max_step_width=0.3))
+def test_a_max_step_width_narrower_than_a_stance_is_refused(tmp_path: Path) -> None:
+    """Narrower than the robot's step width, given or derived (0.18 m, the nominal
+    posture's), or than two soles side by side (0.12 m wide): refused at load, naming
+    the file's field."""
+    cases = (
+        ({"step_width": 0.35, "max_step_width": 0.3}, r"0\.35 m .*got 0\.3 \(given\)"),
+        ({"step_width": None, "max_step_width": 0.15}, r"0\.18 m .*got 0\.15 \(given\)"),
+        ({"step_width": 0.1, "max_step_width": 0.11}, r"0\.12 m .*got 0\.11 \(given\)"),
+    )
+    for changes, bound in cases:
+        with pytest.raises(
+            RobotDescriptionError, match=r"robot\.yaml\.max_step_width: must be >= " + bound
+        ):
+            load_description(_description(tmp_path, URDF, **changes))
 
 
 def test_a_step_the_legs_cannot_reach_is_refused(bundled: RobotModel) -> None:

@@ -185,7 +185,7 @@ def test_icub_sidesteps_within_its_derived_width_and_is_refused_past_it(tmp_path
     """iCub's legs (hip roll limit 0.30 rad) hold a far narrower stance than the default
     0.45 m plan limit: init derives max_step_width from a sidestep's resolution, the
     online walker's vy limit follows from it, and an online sidestep walk at that limit
-    resolves inside the joint limits and walks; the default width let a 0.15 m/s command
+    resolves inside the joint limits and walks; the default width lets a 0.15 m/s command
     through to a joint-limit refusal at resolution."""
     from zmpwalk.exceptions import KinematicsError
     from zmpwalk.footsteps.footstep import StepLimits
@@ -210,7 +210,7 @@ def test_icub_sidesteps_within_its_derived_width_and_is_refused_past_it(tmp_path
             video=False,
         )
 
-    own = StepLimits(max_step_length=d.max_step_length, max_step_width=d.max_step_width)
+    own = d.step_limits()
     qp = QpMpcConfig(com_height=d.com_height, step_width=d.step_width)
     vy_max = OnlineWalker(qp, sole=sole, limits=own).command_limits()[1]
     lo = max(own.min_step_width, sole.width)  # soles side by side, touching

@@ -18,7 +18,7 @@ from zmpwalk.balance.stabilizer import StabilizerGains
 from zmpwalk.cli.options import FieldOption, Values, option
 from zmpwalk.config import params
 from zmpwalk.exceptions import InvalidParameter
-from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepLimits, StepTiming, load_plan
+from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
 from zmpwalk.online.commands import CommandSchedule, load_commands
 from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig
 from zmpwalk.online.source import OnlineWalk
@@ -222,9 +222,7 @@ def pattern_config(values: Values, controller: str, robot: RobotDescription) -> 
         gait=GaitConfig(**values.of(GaitConfig, PATTERN)),
         tracker=tracker_cls(**values.of(tracker_cls, CONTROLLER)),
         sole=robot.soles["left"].shape,
-        limits=StepLimits(
-            max_step_length=robot.max_step_length, max_step_width=robot.max_step_width
-        ),
+        limits=robot.step_limits(),
     )
 
 

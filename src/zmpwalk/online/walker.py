@@ -263,7 +263,8 @@ class OnlineWalker:
         limits = self.command_limits()
         why = (
             "max_step_length / (single_support + double_support)",
-            "(max_step_width - min_step_width) / (2 (single_support + double_support))",
+            "(max_step_width - max(min_step_width, sole width + sole_clearance)) "
+            "/ (2 (single_support + double_support))",
             "max_yaw_change / (single_support + double_support)",
         )
         values = []

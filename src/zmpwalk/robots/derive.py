@@ -229,10 +229,8 @@ def _resolves(robot: RobotModel, plan: FootstepPlan, com_height: float) -> bool:
     from zmpwalk.kinematics.joint_trajectory import resolve_pattern
     from zmpwalk.pattern import PatternConfig, generate_pattern
 
-    # the widths probed lie past the plan's default limit: only the legs may refuse them
-    probe = StepLimits(max_step_width=3.0)
     cfg = PatternConfig(
-        com_height=com_height, sole=robot.description.soles["left"].shape, limits=probe
+        com_height=com_height, sole=robot.description.soles["left"].shape, limits=PROBE_LIMITS
     )
     try:
         traj = resolve_pattern(generate_pattern(plan, cfg), robot)
@@ -245,6 +243,11 @@ def _resolves(robot: RobotModel, plan: FootstepPlan, com_height: float) -> bool:
         if float(np.min(g.knee_sign * knee)) < KNEE_MARGIN:
             return False
     return True
+
+
+PROBE_LIMITS = StepLimits(max_step_length=3.0, min_step_width=0.0, max_step_width=3.0)
+"""the step limits of a probe walk: wide open, so that only the legs refuse a step (the
+soles may still not overlap)"""
 
 
 def walk_reaches(robot: RobotModel, length: float, com_height: float, width: float) -> bool:
@@ -281,8 +284,10 @@ def reach(robot: RobotModel, com_height: float, width: float, iterations: int = 
 
 def side_reach(robot: RobotModel, com_height: float, width: float, iterations: int = 7) -> float:
     """Widest stance [m] (bisection to ~1 cm) a sidestep from ``width`` reaches at
-    ``com_height``; ``width`` itself if none wider."""
+    ``com_height``; ``width`` itself if a 1 cm wider one does not."""
     leg = leg_geometry(robot, "left").length
+    if not sidestep_reaches(robot, width + 0.01, com_height, width):
+        return width
     return _bisect(
         lambda w: sidestep_reaches(robot, w, com_height, width), width, width + leg, iterations
     )
@@ -305,11 +310,26 @@ def derive_missing(desc: RobotDescription, missing: tuple[str, ...]) -> RobotDes
 
     Without a nominal posture, knee bends of 0.8, 0.6 and 0.4 rad are tried in turn;
     the first whose legs reach a :data:`MIN_REACH` step at its own CoM height is kept
-    (else the one reaching furthest); none inside the limits raises.
+    (else the one reaching furthest); none inside the limits raises. The sidestep
+    stance is derived once, on the posture kept.
     """
+    rest = tuple(k for k in missing if k != "max_step_width")
     robot = RobotModel(desc)
-    if "nominal_posture" not in missing:
-        return _derive(desc, robot, missing)
+    if "nominal_posture" in missing:
+        out = _kept_posture(desc, robot, rest)
+        robot = RobotModel(out)
+    else:
+        out = _derive(desc, robot, rest)
+    if "max_step_width" in missing:
+        wide = math.floor(side_reach(robot, out.com_height, out.step_width) * 100) / 100
+        out = dataclasses.replace(out, max_step_width=max(out.step_width, wide))
+    return dataclasses.replace(out, derived=frozenset(missing))
+
+
+def _kept_posture(
+    desc: RobotDescription, robot: RobotModel, missing: tuple[str, ...]
+) -> RobotDescription:
+    """The settings derived on the first bent-knee posture whose legs walk (derive_missing)."""
     best: tuple[float, RobotDescription] | None = None
     problem: RobotDescriptionError | None = None
     for bend in (0.8, 0.6, 0.4):
@@ -345,20 +365,11 @@ def _derive(
         values["step_width"] = step_width
     if "max_step_length" in missing:
         values["max_step_length"] = math.floor(reach(robot, com_height, step_width) * 100) / 100
-    if "max_step_width" in missing:
-        wide = math.floor(side_reach(robot, com_height, step_width) * 100) / 100
-        values["max_step_width"] = max(step_width, wide)
     max_step = float(values.get("max_step_length", desc.max_step_length))  # type: ignore[arg-type]
     if max_step <= 0.0:
         raise RobotDescriptionError(
             f"com_height: the legs walk no step at {com_height:g} m with the knees bent "
             f">= {KNEE_MARGIN:g} rad inside the joint limits; lower com_height or give nominal_posture"
-        )
-    max_width = float(values.get("max_step_width", desc.max_step_width))  # type: ignore[arg-type]
-    if step_width > max_width:
-        raise RobotDescriptionError(
-            f"max_step_width: must be >= step_width = {step_width:g} m (the nominal posture's), "
-            f"got {max_width:g}"
         )
     if "step_length" in missing:
         values["step_length"] = math.floor(50 * max_step) / 100

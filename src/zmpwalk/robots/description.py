@@ -45,7 +45,7 @@ from typing import Any, Literal
 import yaml
 
 from zmpwalk.exceptions import RobotDescriptionError
-from zmpwalk.footsteps.footstep import SoleShape
+from zmpwalk.footsteps.footstep import SoleShape, StepLimits
 
 TaskKind = Literal["pose", "position"]
 ROBOTS_DIR = Path(__file__).parent
@@ -115,6 +115,10 @@ class RobotDescription:
     """MuJoCo joint servo damping [N m s/rad]"""
     derived: frozenset[str] = frozenset()
     """the settings not in the file, derived from the robot (:mod:`zmpwalk.robots.derive`)"""
+
+    def step_limits(self) -> StepLimits:
+        """The plan's step limits of this robot (``max_step_length``, ``max_step_width``)."""
+        return StepLimits(max_step_length=self.max_step_length, max_step_width=self.max_step_width)
 
     def limb(self, name: str) -> Limb:
         for limb in self.limbs:
@@ -256,6 +260,7 @@ def load_description(path: str | Path) -> RobotDescription:
         from zmpwalk.robots.derive import derive_missing
 
         desc = derive_missing(desc, tuple(missing))
+    _check_width(desc, where)
     return desc
 
 
@@ -329,9 +334,17 @@ def _settings(data: dict[str, Any], where: str) -> dict[str, float]:
             f"{where}.step_length: must be <= max_step_length = {out['max_step_length']:g} m, "
             f"got {out['step_length']:g}"
         )
-    if out.get("step_width", 0.0) > out.get("max_step_width", math.inf):
-        raise RobotDescriptionError(
-            f"{where}.step_width: must be <= max_step_width = {out['max_step_width']:g} m, "
-            f"got {out['step_width']:g}"
-        )
     return out
+
+
+def _check_width(desc: RobotDescription, where: str) -> None:
+    """The widest stance holds the robot's own and two soles side by side (after derivation)."""
+    sole = max(desc.soles[s].shape.width for s in ("left", "right"))
+    least = max(desc.step_width, StepLimits().min_step_width, sole)
+    if desc.max_step_width < least:
+        given = "derived" if "max_step_width" in desc.derived else "given"
+        raise RobotDescriptionError(
+            f"{where}.max_step_width: must be >= {least:g} m (step_width, min_step_width "
+            f"{StepLimits().min_step_width:g} m and the sole width), got {desc.max_step_width:g} "
+            f"({given})"
+        )

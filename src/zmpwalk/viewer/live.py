@@ -22,6 +22,7 @@ import numpy as np
 from zmpwalk.constants import SIDES
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.online.commands import Command, CommandSchedule
+from zmpwalk.online.config import QpMpcConfig
 from zmpwalk.online.source import OnlineWalk, walker_targets
 from zmpwalk.pipeline import RunSettings
 from zmpwalk.simulation.closed_loop import ClosedLoop, TickRecord, push_force
@@ -59,7 +60,8 @@ class LiveRun:
         """Start again from standing, at the origin, under a zero command."""
         with self._lock:
             self.command = LiveCommand()
-            walk = OnlineWalk(self.command, HORIZON)
+            qp = QpMpcConfig(step_width=self.robot.description.step_width)
+            walk = OnlineWalk(self.command, HORIZON, qp)
             s = self.settings
             self.source = walker_targets(walk, s.pattern, s.recovery)
             self.loop = ClosedLoop(
