@@ -118,3 +118,38 @@ def test_the_summary_reports_the_simulated_velocity(bundled) -> None:
     dx = (run.log.com_true[b, 0] - run.log.com_true[a, 0]) / (run.log.t[b] - run.log.t[a])
     assert segment.simulated["vx"] == pytest.approx(dx, rel=0.02)
     assert segment.simulated["vx"] == pytest.approx(0.3, rel=0.1)
+
+
+def test_an_online_walk_stops_and_rests_after_its_command(bundled) -> None:
+    """After ``duration`` under 0.3 m/s the walk stops: the last footprints side by side,
+    step_width apart, the CoM of MuJoCo at rest above their midpoint; without ``stop``
+    it ends mid-stride at ``duration``, the CoM still at speed."""
+    desc = bundled.description
+    cfg = PatternConfig(com_height=desc.com_height, sole=desc.soles["left"].shape)
+    walk = OnlineWalk(CommandSchedule.constant(0.3, 0.0, 0.0), 5.0)
+    assert walk.total_duration == pytest.approx(5.0 + 3 * 0.8 + 1.0)
+    run = simulate_run(walk, RunSettings(pattern=cfg, video=False), bundled)
+    assert not run.log.fell
+    assert run.log.t[-1] == pytest.approx(walk.total_duration)
+    g = run.pattern.gait
+    left, right = g.left_foot[-1], g.right_foot[-1]
+    assert left[0] == pytest.approx(right[0], abs=0.02)
+    assert left[1] - right[1] == pytest.approx(walk.qp.step_width, abs=0.02)
+    assert str(g.phase[-1]) == "double"
+    # at rest for the last second: MuJoCo's CoM moves less than 1 cm over the feet midpoint
+    last = run.log.t >= run.log.t[-1] - 1.0
+    com = run.log.com_true[last, :2]
+    assert np.ptp(com, axis=0).max() < 0.01
+    np.testing.assert_allclose(com[-1], 0.5 * (left[:2] + right[:2]), atol=0.03)
+    plain = simulate_run(walk.replace(stop=False), RunSettings(pattern=cfg, video=False), bundled)
+    assert plain.log.t[-1] == pytest.approx(5.0)
+    assert np.linalg.norm(plain.pattern.com_vel[-1, :2]) > 0.1
+
+
+def test_a_command_schedule_that_ends_at_rest_adds_no_stop() -> None:
+    walk = OnlineWalk(CommandSchedule([Command(0.0, 0.3, 0.0, 0.0), Command(4.0, 0, 0, 0)]), 6.0)
+    assert walk.stopping == 0.0 and walk.total_duration == 6.0
+    moving = OnlineWalk(SCHEDULE, 11.0)
+    rows = moving.schedule().rows
+    assert rows[-1] == Command(11.0, 0.0, 0.0, 0.0)
+    assert [r.t for r in rows[:-1]] == [r.t for r in SCHEDULE.rows if r.t < 11.0]

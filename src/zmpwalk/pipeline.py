@@ -224,7 +224,10 @@ def simulate_run(
     footprints) when ``settings.recovery.stepping`` is on: the walker stands under a
     zero command and steps when a push calls for it.
     """
-    check_pushes(settings.pushes, source.duration)
+    check_pushes(
+        settings.pushes,
+        source.total_duration if isinstance(source, OnlineWalk) else source.duration,
+    )
     dt = settings.pattern.dt
     check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, True))
     planned = plan_run(source, settings.pattern, robot, settings.multibody_correction, on_stage)

@@ -20,7 +20,9 @@ from zmpwalk.results.output import ResultSet, check_out_dir
 
 
 @click.command(cls=GroupedCommand)
-@with_options(*cli_settings.WALK, *cli_settings.PATTERN, *cli_settings.CONTROLLER)
+@with_options(
+    *cli_settings.WALK, *cli_settings.ONLINE, *cli_settings.PATTERN, *cli_settings.CONTROLLER
+)
 @cli_settings.footsteps_option
 @cli_settings.standing_option
 @cli_settings.velocity_option
@@ -104,6 +106,7 @@ def _draw(results: ResultSet) -> None:
 @click.command(cls=GroupedCommand)
 @with_options(
     *cli_settings.WALK,
+    *cli_settings.ONLINE,
     *cli_settings.PATTERN,
     *cli_settings.CONTROLLER,
     *cli_settings.STABILIZER,

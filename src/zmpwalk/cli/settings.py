@@ -43,6 +43,8 @@ WALK = (
     FieldOption(StepTiming, "single_support", "walk"),
     FieldOption(StepTiming, "double_support", "walk"),
 )
+ONLINE = (FieldOption(OnlineWalk, "stop", "walk"),)
+"""options of an online walk (--velocity, --commands)"""
 PATTERN = (
     FieldOption(PatternConfig, "com_height", "pattern", default=None, default_text=ROBOT_DEFAULT),
     FieldOption(PatternConfig, "dt", "pattern"),
@@ -117,7 +119,8 @@ commands_option = option(
 )  # fmt: skip
 duration_option = option(
     "--duration", group="walk", type=float, default=None, sets=("duration",),
-    help="length of an online walk [s] (> 0)  [default: 10 with --velocity or --commands]",
+    help="length of an online walk under its command [s] (> 0); it then stops and rests "
+    "(--no-stop: it ends mid-stride)  [default: 10 with --velocity or --commands]",
 )  # fmt: skip
 ft_noise_option = option(
     "--ft-noise", "ft_noise", group="sensors", type=str, default=None,
@@ -186,7 +189,8 @@ def walk_source(
         **{k: v for k, v in values.of(FixedPlanConfig, CONTROLLER).items() if k in ONLINE_SHARED},
         step_width=values["step_width"] or robot.step_width,
     )
-    return OnlineWalk(schedule, 10.0 if duration is None else duration, qp, timing)
+    length = 10.0 if duration is None else duration
+    return OnlineWalk(schedule, length, qp, timing, **values.of(OnlineWalk, ONLINE))
 
 
 def _constant(text: str) -> CommandSchedule:

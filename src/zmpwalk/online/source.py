@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 from zmpwalk.config import Config, param
 from zmpwalk.footsteps.footstep import FootstepPlan, StepTiming
-from zmpwalk.online.commands import CommandSchedule
+from zmpwalk.online.commands import Command, CommandSchedule
 from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig
 from zmpwalk.online.rollout import OnlineRollout, roll_out
 from zmpwalk.pattern import PatternConfig, WalkingPattern
@@ -23,18 +23,52 @@ if TYPE_CHECKING:
     from zmpwalk.online.live import WalkerTargets
 
 
+STOP_STEPS = 3
+"""step periods an online walk is given to stop in after its command (the walker stands
+within two: measured from vx 0.4 m/s, vy 0.2 m/s, wz 0.6 rad/s and their mixes)"""
+
+
 @dataclass(frozen=True)
 class OnlineWalk(Config):
-    """A walk whose footsteps the walking QP chooses online, under ``commands``."""
+    """A walk whose footsteps the walking QP chooses online, under ``commands``.
+
+    With ``stop``, a command still nonzero at ``duration`` is followed by a zero one:
+    the walker closes its stance (feet side by side) and the run rests to its end,
+    :attr:`stopping` after ``duration``.
+    """
 
     commands: CommandSchedule
     duration: float = param(10.0, "length of the walk under the command", "s", gt=0.0)
     qp: QpMpcConfig = field(default_factory=QpMpcConfig)
     timing: StepTiming = field(default_factory=StepTiming)
+    stop: bool = param(
+        True, "after the command, stop: feet side by side, then rest (off: end mid-stride)"
+    )
+
+    @property
+    def stopping(self) -> float:
+        """Time after ``duration`` given to stop and rest [s]: :data:`STOP_STEPS` step
+        periods and ``timing.final_standing``; 0 without ``stop`` or when already at rest."""
+        if not self.stop or self.commands.at(self.duration) == (0.0, 0.0, 0.0):
+            return 0.0
+        return STOP_STEPS * self.timing.step_period + self.timing.final_standing
+
+    @property
+    def total_duration(self) -> float:
+        """Length of the run [s]: ``duration`` and :attr:`stopping`."""
+        return self.duration + self.stopping
+
+    def schedule(self) -> CommandSchedule:
+        """The commands of the whole run: ``commands``, zero from ``duration`` when stopping."""
+        if not self.stopping:
+            return self.commands
+        rows = [r for r in self.commands.rows if r.t < self.duration - 1e-9]
+        rows = rows or [Command(0.0, *self.commands.at(0.0))]
+        return CommandSchedule([*rows, Command(self.duration, 0.0, 0.0, 0.0)])
 
     def n_samples(self, dt: float) -> int:
         """Samples of the walk at period ``dt`` [s]."""
-        return round(self.duration / dt) + 1
+        return round(self.total_duration / dt) + 1
 
 
 def _qp(walk: OnlineWalk, config: PatternConfig) -> QpMpcConfig:
@@ -53,7 +87,7 @@ def walker_targets(
     from zmpwalk.online.live import WalkerTargets
 
     return WalkerTargets(
-        walk.commands, walk.duration, _qp(walk, config), walk.timing, config.sole,
+        walk.schedule(), walk.total_duration, _qp(walk, config), walk.timing, config.sole,
         config.limits, recovery,
     )  # fmt: skip
 
@@ -80,7 +114,7 @@ def online_pattern(walk: OnlineWalk, config: PatternConfig) -> tuple[WalkingPatt
         gravity=config.gravity,
         step_height=config.gait.step_height,
     )
-    r = roll_out(walk.commands, walk.duration, qp, walk.timing, config.sole, config.limits)
+    r = roll_out(walk.schedule(), walk.total_duration, qp, walk.timing, config.sole, config.limits)
     cfg = config.replace(
         tracker=FixedPlanConfig(
             sampling_period=qp.sampling_period, horizon=qp.horizon, backend=qp.backend

@@ -61,7 +61,7 @@ class LiveRun:
         with self._lock:
             self.command = LiveCommand()
             qp = QpMpcConfig(step_width=self.robot.description.step_width)
-            walk = OnlineWalk(self.command, HORIZON, qp)
+            walk = OnlineWalk(self.command, HORIZON, qp, stop=False)
             s = self.settings
             self.source = walker_targets(walk, s.pattern, s.recovery)
             self.loop = ClosedLoop(
