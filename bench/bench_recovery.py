@@ -19,7 +19,6 @@ import math
 import sys
 
 from zmpwalk.balance.controller import ControllerConfig
-from zmpwalk.footsteps.footstep import StepLimits
 from zmpwalk.online.commands import CommandSchedule
 from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
 from zmpwalk.online.live import WalkerTargets
@@ -105,7 +104,7 @@ def main() -> None:
     def run(vx, duration, push, stepping):
         src = WalkerTargets(
             CommandSchedule.constant(vx, 0.0, 0.0), duration, qp, sole=sole,
-            recovery=RecoveryConfig(stepping=stepping, **overrides),
+            limits=d.step_limits(), recovery=RecoveryConfig(stepping=stepping, **overrides),
         )  # fmt: skip
         log = simulate_source(src, robot, ControllerConfig(), pushes=(push,), mj=mj)
         return log, src
@@ -125,10 +124,10 @@ def main() -> None:
     ]  # fmt: skip
     if "bounds" in only:
         rec = RecoveryConfig(**overrides)
-        bounds(robot, omega, sole, StepLimits(), rec, qp.step_width)
+        bounds(robot, omega, sole, d.step_limits(), rec, qp.step_width)
         # the widest stance the bundled legs hold with the pelvis over one foot
         # (docs/simulation.md: hip 0.534 m above the ankle, straight leg 0.60 m)
-        reach = StepLimits(max_step_width=0.09 + math.sqrt(0.60**2 - 0.534**2))
+        reach = d.step_limits().replace(max_step_width=0.09 + math.sqrt(0.60**2 - 0.534**2))
         print(f"with max_step_width {reach.max_step_width:.2f} m:")
         bounds(robot, omega, sole, reach, rec, qp.step_width)
     if "standing" in only:

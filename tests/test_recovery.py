@@ -13,7 +13,7 @@ import pytest
 
 from zmpwalk.balance.controller import ControllerConfig
 from zmpwalk.balance.stabilizer import StabilizerGains
-from zmpwalk.footsteps import StepLimits, straight
+from zmpwalk.footsteps import straight
 from zmpwalk.online.commands import CommandSchedule
 from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
 from zmpwalk.online.live import WalkerTargets
@@ -51,6 +51,7 @@ def live(
         duration,
         QpMpcConfig(com_height=d.com_height),
         sole=d.soles["left"].shape,
+        limits=d.step_limits(),
         recovery=RecoveryConfig(stepping=stepping, **recovery),
     )
 
@@ -168,7 +169,8 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
     ankle holding it at the loaded sole's outer edge p, must lie inside the outward
     sole when it lands after T = 2 (double + single support). That bounds the impulse
     (computed here); the robot survives 0.9 of it and falls at 1.1."""
-    d, rc, lim = bundled.description, RecoveryConfig(), StepLimits()
+    d, rc = bundled.description, RecoveryConfig()
+    lim = d.step_limits()
     omega = math.sqrt(9.81 / d.com_height)
     w, half = d.soles["left"].shape.width, 0.5 * QpMpcConfig().step_width
     p = half + 0.5 * w
