@@ -195,3 +195,39 @@ def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> No
     )
     assert wide.exit_code == 2
     assert "exceeds max_step_width 0.3 m" in wide.output
+
+
+def test_robot_init_never_writes_over_its_urdf_or_into_a_folder(tmp_path) -> None:
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_bytes(BUNDLED_URDF.read_bytes())
+    assert_refused(zmpwalk("robot", "init", str(urdf), "--out", str(urdf)), "URDF itself")
+    assert urdf.read_bytes() == BUNDLED_URDF.read_bytes()
+    assert_refused(zmpwalk("robot", "init", str(urdf), "--out", str(tmp_path)), "is a folder")
+    (tmp_path / "file").write_text("")
+    bad = tmp_path / "file" / "x.yaml"
+    assert_refused(zmpwalk("robot", "init", str(urdf), "--out", str(bad)), "is not a folder")
+    legless = tmp_path / "one.urdf"
+    legless.write_text('<robot name="one"><link name="a"/></robot>')
+    assert_refused(
+        zmpwalk("robot", "init", str(legless), "--out", str(tmp_path / "o.yaml")), "no legs"
+    )
+
+
+def test_files_that_are_not_text_are_refused_naming_them(tmp_path) -> None:
+    junk = tmp_path / "junk.csv"
+    junk.write_bytes(bytes(range(128, 256)) * 3)
+    out = str(tmp_path / "o")
+    assert_refused(zmpwalk("plan", "--commands", str(junk), "--out", out), "not a UTF-8")
+    assert_refused(zmpwalk("robot", "check", str(junk)), "not a UTF-8")
+    assert_refused(zmpwalk("sweep", str(junk), "--out", out), "not a UTF-8")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_walking_qp_period_of_one_tick_plans(tmp_path) -> None:
+    """T = dt: no tick lies inside the first period, its sample constraint is the bound."""
+    result = CliRunner().invoke(
+        app,
+        ["plan", "--velocity", "0.1,0,0", "--duration", "2", "--qp-sampling-period", "0.005",
+         "--qp-horizon", "40", "--out", str(tmp_path / "o")],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output

@@ -243,3 +243,26 @@ def test_stabilizer_keeps_feet_flatter_and_settles_sooner(bundled, mj) -> None:
     assert on.settle_time is not None
     assert off.settle_time is None or on.settle_time < 0.5 * off.settle_time
     assert on.peak_zmp_excursion <= off.peak_zmp_excursion + 0.002
+
+
+@pytest.mark.parametrize(
+    ("time", "duration"),
+    [(0.1, 0.05), (0.1012, 0.002), (0.1031, 0.0001), (0.0999, 0.0003)],
+    ids=["ticks", "between-ticks", "inside-one-physics-step", "across-a-tick"],
+)
+def test_a_push_delivers_its_impulse_however_short(bundled, time: float, duration: float) -> None:
+    """With contacts off only the push moves the robot's horizontal momentum: m dv_CoM
+    (MuJoCo's subtree velocity, 0.1 s after the push, against the same run unpushed)
+    equals the impulse, for pushes on controller ticks, between them (5 ms), inside one
+    1 ms physics step and across a tick."""
+    pattern = standing(bundled, 0.3)
+
+    def run(pushes: tuple[Push, ...]):
+        mj = build_mujoco(bundled)
+        mj.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        return simulate(pattern, bundled, ControllerConfig(), pushes=pushes, mj=mj)
+
+    free, pushed = run(()), run((Push(time, 3.0, "y", duration),))
+    k = int(np.searchsorted(free.t, 0.2))
+    dp = bundled.mass * (pushed.com_vel_true[k] - free.com_vel_true[k])
+    np.testing.assert_allclose(dp, [0.0, 3.0], atol=1e-3)

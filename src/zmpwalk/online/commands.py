@@ -60,6 +60,10 @@ def load_commands(path: str | Path) -> CommandSchedule:
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise CommandFileError(
+            f"{p}: not a UTF-8 text file (byte {exc.start}); give a CSV t,vx,vy,wz"
+        ) from exc
     except OSError as exc:
         raise CommandFileError(f"{p}: cannot read the command file ({exc.strerror})") from exc
     reader = csv.reader(text.splitlines())

@@ -472,7 +472,8 @@ class WalkingQp:
                 known_xy[f[1]], float(yaw[f[1]]), known_xy[f[2]], float(yaw[f[2]])
             )
         z0 = x0[0] - P.eta * x0[2]
-        inside = bool(np.all(nrm1 @ z0 <= d1 + 1e-9))
+        # (no tick inside the first period when it is one tick long: T = dt)
+        inside = bool(np.all(nrm1 @ z0 <= d1 + 1e-9)) and P.sub_gain.size > 0
         n_hull = sum(e[1].shape[0] for e in extra)
         n_first = nrm1.shape[0] if inside else 0
         G = np.empty((R + n_hull + n_first, 2 * n))

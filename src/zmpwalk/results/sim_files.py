@@ -64,10 +64,12 @@ def low_frequency_zmp_error(log: SimulationLog, cutoff: float = 3.0) -> np.ndarr
     """
     from scipy.signal import butter, filtfilt
 
-    dt = float(log.t[1] - log.t[0])
     z = log.zmp_measured.copy()
     bad = ~np.isfinite(z[:, 0])
     z[bad] = log.zmp_ref[bad]
+    if log.t.shape[0] < 2:
+        return np.linalg.norm(z - log.zmp_ref, axis=1)
+    dt = float(log.t[1] - log.t[0])
     b, a = butter(2, cutoff * 2.0 * dt)
     if log.t.shape[0] <= 3 * max(len(a), len(b)):
         return np.linalg.norm(z - log.zmp_ref, axis=1)

@@ -198,6 +198,10 @@ def load_description(path: str | Path) -> RobotDescription:
         )
     try:
         data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise RobotDescriptionError(
+            f"robot: {p} is not a UTF-8 text file (byte {err.start}); give a description YAML"
+        ) from err
     except yaml.YAMLError as err:
         raise RobotDescriptionError(f"robot: {p} is not valid YAML ({err})") from err
     if not isinstance(data, dict):

@@ -114,6 +114,8 @@ def _feet(
     m: pin.Model, d: pin.Data, points: dict[str, np.ndarray], notes: list[str]
 ) -> dict[str, _Foot]:
     lowest = _lowest_points(m, d, points)
+    if not lowest:
+        raise RobotDescriptionError("urdf: no link hangs from a moving joint: no legs to walk on")
     order = sorted(lowest, key=lambda j: (round(lowest[j][0], 4), -len(m.supports[j])))
     first = order[0]
     second = next(
@@ -505,8 +507,15 @@ def _yaml(
 def write_description(
     urdf: str | Path, out: str | Path, package_dirs: Sequence[str | Path] = ()
 ) -> InitResult:
-    """:func:`init_description`, written to ``out``."""
+    """:func:`init_description`, written to ``out`` (refused: the URDF itself, a folder,
+    a file in a folder that is not one)."""
     target = Path(out)
+    if target.exists() and target.resolve() == Path(urdf).resolve():
+        raise RobotDescriptionError(f"out: {target} is the URDF itself; name a .yaml file")
+    if target.is_dir():
+        raise RobotDescriptionError(f"out: {target} is a folder; name a .yaml file in it")
+    if not target.parent.is_dir():
+        raise RobotDescriptionError(f"out: {target.parent} is not a folder")
     result = init_description(urdf, package_dirs, target)
     target.write_text(result.text, encoding="utf-8")
     if result.description is not None:

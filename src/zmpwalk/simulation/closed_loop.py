@@ -171,19 +171,20 @@ class ClosedLoop:
         """Simulated time [s]."""
         return float(self.data.time)
 
-    def step(self, k: int, push_force: np.ndarray | None = None) -> TickRecord:
+    def step(self, k: int, pushes: tuple[Push, ...] = ()) -> TickRecord:
         """Controller tick ``k``, then the physics until the next one (unless the robot fell).
 
-        ``push_force`` (3,) [N], world, acts on the base during this tick.
+        ``pushes`` act on the base: each physics step applies their mean force over
+        it (:func:`push_force`), so every push delivers its impulse in full, however
+        short and wherever it falls between controller ticks.
         """
         mj, data = self.mj, self.data
         meas = self.sensor_model.read(read_measurement(mj, data))
         q_prev = self.controller.q_ref[7:].copy()
         out = self.controller.update(k, meas)
-        data.xfrc_applied[mj.base_body, :3] = 0.0 if push_force is None else push_force
         record = self._record(out)
         if not record.fell:
-            self._advance(q_prev, out.joint_targets, out.joint_velocities)
+            self._advance(q_prev, out.joint_targets, out.joint_velocities, pushes)
         return record
 
     def _record(self, out: Any) -> TickRecord:
@@ -227,13 +228,17 @@ class ClosedLoop:
             fell=bool(fell),
         )
 
-    def _advance(self, q_prev: np.ndarray, q_next: np.ndarray, v_next: np.ndarray) -> None:
+    def _advance(
+        self, q_prev: np.ndarray, q_next: np.ndarray, v_next: np.ndarray, pushes: tuple[Push, ...]
+    ) -> None:
         # Cubic Hermite reference over the tick: C1 in position, velocity continuous
         # from the previous tick's rate to this one's (no torque steps from kd q'_d).
         mj, data = self.mj, self.data
+        h = mj.model.opt.timestep
         for i in range(1, self.n_sub + 1):
             q_d, qd_d = _hermite(q_prev, self._v_prev, q_next, v_next, self.dt, i / self.n_sub)
             data.ctrl[mj.actuator_of_joint] = mj.kp * q_d + mj.kd * qd_d
+            data.xfrc_applied[mj.base_body, :3] = push_force(pushes, float(data.time), h)
             mujoco.mj_step(mj.model, data)
         self._v_prev = v_next
 
@@ -245,12 +250,17 @@ _RECORDED = (
 )  # fmt: skip
 
 
-def push_force(pushes: tuple[Push, ...], t: float) -> np.ndarray:
-    """The total push force at time ``t`` [s], world (3,) [N]."""
+def push_force(pushes: tuple[Push, ...], t: float, h: float = 0.0) -> np.ndarray:
+    """The pushes' mean force over [t, t + h) [s], world (3,) [N] (``h`` = 0: at ``t``)."""
     total = np.zeros(3)
     for p in pushes:
-        if p.time <= t < p.time + p.duration:
-            total += p.force()
+        if h <= 0.0:
+            if p.time <= t < p.time + p.duration:
+                total += p.force()
+            continue
+        overlap = min(t + h, p.time + p.duration) - max(t, p.time)
+        if overlap > 0.0:
+            total += p.force() * (overlap / h)
     return total
 
 
@@ -274,7 +284,7 @@ def simulate_source(
     start = time.perf_counter()
     render_time = 0.0
     for k in range(K):
-        record = loop.step(k, push_force(pushes, loop.t))
+        record = loop.step(k, pushes)
         rows.append(record)
         if frame_callback is not None:
             r0 = time.perf_counter()

@@ -199,6 +199,8 @@ def load_spec(path: str | Path) -> SweepSpec:
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise SpecError("spec", f"{p} is not a UTF-8 text file (byte {err.start})") from None
     except OSError as err:
         raise SpecError("spec", f"cannot read {p} ({err.strerror or err})") from None
     try:

@@ -25,7 +25,7 @@ from zmpwalk.online.commands import Command, CommandSchedule
 from zmpwalk.online.config import QpMpcConfig
 from zmpwalk.online.source import OnlineWalk, walker_targets
 from zmpwalk.pipeline import RunSettings
-from zmpwalk.simulation.closed_loop import ClosedLoop, TickRecord, push_force
+from zmpwalk.simulation.closed_loop import ClosedLoop, TickRecord
 from zmpwalk.simulation.log import DIRECTIONS, Push
 from zmpwalk.viewer.recording import SceneFrame
 
@@ -100,7 +100,7 @@ class LiveRun:
                 return self.last
             if self.k >= self.source.t.shape[0] - 1:
                 raise InvalidParameter("duration", f"a drive lasts at most {HORIZON:g} s: reset")
-            record = self.loop.step(self.k, push_force(tuple(self.pushes), self.t))
+            record = self.loop.step(self.k, tuple(self.pushes))
             self.k += 1
             self.fell = record.fell
             self.last = record
