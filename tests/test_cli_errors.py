@@ -231,3 +231,12 @@ def test_a_walking_qp_period_of_one_tick_plans(tmp_path) -> None:
          "--qp-horizon", "40", "--out", str(tmp_path / "o")],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
+
+
+def test_a_servo_stiffness_past_the_physics_steps_stability_is_refused(tmp_path) -> None:
+    """kp = 1e12 N m/rad made MuJoCo diverge (NaN in sim.csv, a fall, exit 0): refused
+    before the simulation with the bound of the lightest joint and nothing written."""
+    out = tmp_path / "o"
+    proc = zmpwalk("walk", "--steps", "2", "--no-video", "--servo-kp", "1e12", "--out", str(out))
+    assert_refused(proc, "--servo-kp", "must be <=", "physics step")
+    assert not out.exists()

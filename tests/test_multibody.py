@@ -101,12 +101,13 @@ def test_correction_halves_the_standard_walk_error(bundled) -> None:
 
 
 def test_demanding_walk_gains_more(bundled) -> None:
-    """Fast 0.4 s steps of 0.25 m with 12 cm foot lift: the leg dynamics matter more."""
+    """Fast 0.4 s steps of 0.25 m with 8 cm foot lift (12 cm turns the knees past their
+    8 rad/s URDF limit): the leg dynamics matter more."""
     pattern = generate_pattern(
         straight(6, 0.25, 0.2, StepTiming(0.4, 0.1, 1.0, 1.0)),
         PatternConfig(
             com_height=0.68,
-            gait=GaitConfig(step_height=0.12),
+            gait=GaitConfig(step_height=0.08),
             sole=bundled.description.soles["left"].shape,
         ),
     )

@@ -326,3 +326,32 @@ def test_an_imu_turned_from_its_joint_frame_is_left_out_by_init_and_refused(
     assert any("'imu' is turned 1.57 rad in 'pelvis'" in n for n in result.notes)
     with pytest.raises(RobotDescriptionError, match=r"imu_frame: 'imu' is turned 1\.57 rad"):
         RobotModel(load_description(_description(tmp_path, turned)))
+
+
+def test_a_joint_rate_past_the_urdf_velocity_limit_is_refused(tmp_path: Path) -> None:
+    """The 2-step walk turns the knees at about 2.8 rad/s: with the URDF's knee velocity
+    limit at 2 rad/s it is refused naming the knee; at 4 rad/s it resolves and the knee's
+    finite-difference rate stays below 4."""
+
+    def knee_velocity(limit: float):
+        def edit(root: ET.Element) -> None:
+            for j in root.iter("joint"):
+                if j.get("name") in ("left_knee", "right_knee"):
+                    j.find("limit").set("velocity", str(limit))
+
+        return edit
+
+    slow = RobotModel(
+        load_description(_description(tmp_path, _edited_urdf(tmp_path, knee_velocity(2.0))))
+    )
+    with pytest.raises(
+        KinematicsError, match=r"velocity limits: '(left|right)_knee' .* limit 2 rad/s"
+    ):
+        _plan(slow)
+    fast = RobotModel(
+        load_description(_description(tmp_path, _edited_urdf(tmp_path, knee_velocity(4.0))))
+    )
+    traj = _plan(fast)
+    iq = fast.model.joints[fast.model.getJointId("left_knee")].idx_q
+    rate = np.abs(np.diff(traj.q[:, iq])) / np.diff(traj.t)
+    assert 2.0 < rate.max() < 4.0

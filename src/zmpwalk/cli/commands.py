@@ -268,15 +268,32 @@ def report(run_dir: Path) -> None:
     click.echo(f"  wrote {write_report(run_dir)}")
 
 
+def _host(ctx: click.Context, param: click.Parameter, value: str) -> str:
+    """The address to serve on, refused unless it resolves (else the server hangs)."""
+    import socket
+
+    try:
+        socket.getaddrinfo(value, None)
+    except (socket.gaierror, UnicodeError):
+        raise click.BadParameter(f"{value!r} does not resolve to an address") from None
+    return value
+
+
+def server_options(command: Any) -> Any:
+    """--port and --host of the servers (view, drive); 127.0.0.1 by default."""
+    command = option(
+        "--host", group="output", default="127.0.0.1", show_default=True, callback=_host,
+        help="address to serve on (127.0.0.1: this machine only)",
+    )(command)  # fmt: skip
+    return option(
+        "--port", group="output", type=click.IntRange(0, 65535), default=0, show_default=True,
+        help="port (0: a free one)",
+    )(command)  # fmt: skip
+
+
 @click.command(cls=GroupedCommand)
 @click.argument("run_dir", type=click.Path(path_type=Path))
-@option(
-    "--port", group="output", type=int, default=0, show_default=True, help="port (0: a free one)"
-)
-@option(
-    "--host", group="output", default="127.0.0.1", show_default=True,
-    help="address to serve on (127.0.0.1: this machine only)",
-)  # fmt: skip
+@server_options
 @option("--no-browser", group="output", is_flag=True, help="do not open a browser (servers)")
 def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
     """Replay a run in a browser 3D viewer (viser); prints its URL, serves until Ctrl-C."""
@@ -359,13 +376,7 @@ _DRIVE_OPTIONS = tuple(o for o in cli_settings.STABILIZER if o.name != "video")
     default="browser", show_default=True,
     help="browser: the viser viewer with controls; mujoco: MuJoCo's passive viewer (a desktop)",
 )  # fmt: skip
-@option(
-    "--port", group="output", type=int, default=0, show_default=True, help="port (0: a free one)"
-)
-@option(
-    "--host", group="output", default="127.0.0.1", show_default=True,
-    help="address to serve on (127.0.0.1: this machine only)",
-)  # fmt: skip
+@server_options
 @option("--no-browser", group="output", is_flag=True, help="do not open a browser (servers)")
 def drive(
     values: Values,

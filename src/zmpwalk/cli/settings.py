@@ -19,6 +19,7 @@ from zmpwalk.cli.options import FieldOption, Values, option
 from zmpwalk.config import params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
+from zmpwalk.memory import MemoryUse, check_memory
 from zmpwalk.online.commands import CommandSchedule, load_commands
 from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig
 from zmpwalk.online.source import OnlineWalk
@@ -213,7 +214,13 @@ def footstep_plan(
     )
     walk: dict[str, Any] = {"step_length": robot.step_length, "step_width": robot.step_width}
     walk.update(values.of(StandardWalk, WALK))
-    return StandardWalk(**walk).plan(timing)
+    standard = StandardWalk(**walk)
+    # the run's length before its footprints: a walk too long for memory is refused now
+    dt = values.get("dt") or 0.0
+    dt = dt if 0.0 < dt < float("inf") else PatternConfig().dt  # a bad --dt: refused later
+    length = timing.initial_standing + (standard.steps + 1) * timing.step_period
+    check_memory(MemoryUse.pattern(round((length + timing.final_standing) / dt) + 1, dt))
+    return standard.plan(timing)
 
 
 def pattern_config(values: Values, controller: str, robot: RobotDescription) -> PatternConfig:

@@ -213,6 +213,23 @@ class _LimitCheck:
                 )
 
 
+def _check_rates(robot: RobotModel, Q: np.ndarray, t: np.ndarray) -> None:
+    """Refuse joint rates (finite differences of ``Q`` over ``t``) past the URDF's
+    velocity limits (joints whose limit is 0, i.e. not given, are not checked)."""
+    if Q.shape[0] < 2:
+        return
+    limit = robot.model.velocityLimit[6:]
+    rate = np.abs(np.diff(Q[:, 7:], axis=0)) / np.diff(t)[:, None]
+    ratio = np.where(limit > 0.0, rate / np.where(limit > 0.0, limit, 1.0), 0.0)
+    k, i = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    if ratio[k, i] > 1.0:
+        raise KinematicsError(
+            f"joint velocity limits: {robot.joint_names[i]!r} turns at {rate[k, i]:.3g} rad/s "
+            f"at t = {t[k + 1]:.3f} s, beyond its limit {limit[i]:g} rad/s; lengthen "
+            "--single-support / --double-support or shorten the steps"
+        )
+
+
 def resolve_pattern(
     pattern: WalkingPattern,
     robot: RobotModel,
@@ -256,6 +273,7 @@ def resolve_pattern(
         Q[k] = q
         if k + 1 < n:
             q = resolver.integrate(q, w.v, dt)
+    _check_rates(robot, Q, pattern.t)
     lower, upper = robot.lower[7:], robot.upper[7:]
     joints = Q[:, 7:]
     violation = float(max(0.0, (lower - joints).max(), (joints - upper).max()))

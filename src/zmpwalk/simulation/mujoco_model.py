@@ -125,7 +125,9 @@ def build_mujoco(robot: RobotModel, config: SimulationConfig | None = None) -> M
     _add_sites(spec, frames)
     _add_servos(spec, robot, cfg)
     _add_sensors(spec)
-    return _index_maps(_compile(spec, urdf), robot, frames, cfg)
+    model = _compile(spec, urdf)
+    _check_servo_stiffness(model, cfg)
+    return _index_maps(model, robot, frames, cfg)
 
 
 def _import_urdf(
@@ -328,6 +330,34 @@ def _compile(spec: mujoco.MjSpec, urdf: Path) -> mujoco.MjModel:
         raise RobotDescriptionError(
             f"urdf: MuJoCo cannot compile the model of {urdf} ({err})"
         ) from err
+
+
+SERVO_MARGIN = 0.5
+"""share of the physics step's stability bound on the servo stiffness that kp may take"""
+
+
+def _check_servo_stiffness(model: mujoco.MjModel, cfg: SimulationConfig) -> None:
+    """Refuse a kp the physics step cannot integrate: with the damping implicit
+    (implicitfast) and the stiffness explicit, a joint of inertia M (the mass matrix's
+    diagonal at the model's rest configuration, armature included) is stable for
+    kp h^2 < 4 M + 2 kd h; kp may take :data:`SERVO_MARGIN` of that."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    h = model.opt.timestep
+    joints = model.actuator_trnid[:, 0]
+    inertia = np.diag(M)[model.jnt_dofadr[joints]]
+    bound = SERVO_MARGIN * (4.0 * inertia + 2.0 * h * cfg.kd) / h**2
+    i = int(np.argmin(bound))
+    if cfg.kp > bound[i]:
+        raise InvalidParameter(
+            "kp",
+            f"must be <= {bound[i]:.3g} N m/rad: joint {model.joint(joints[i]).name!r} "
+            f"(inertia {inertia[i]:.3g} kg m^2) is unstable at the {h:g} s physics step past "
+            f"(4 M + 2 kd h) / h^2 = {bound[i] / SERVO_MARGIN:.3g}; got {cfg.kp:g}",
+            owner=SimulationConfig,
+        )
 
 
 def _index_maps(
