@@ -240,3 +240,41 @@ def test_a_servo_stiffness_past_the_physics_steps_stability_is_refused(tmp_path)
     proc = zmpwalk("walk", "--steps", "2", "--no-video", "--servo-kp", "1e12", "--out", str(out))
     assert_refused(proc, "--servo-kp", "must be <=", "physics step")
     assert not out.exists()
+
+
+def test_a_description_key_with_a_typo_is_refused_with_the_nearest_key(tmp_path) -> None:
+    """A misspelt setting would fall back to the derived one without a word."""
+    from zmpwalk.robots import BUNDLED
+
+    text = BUNDLED.read_text().replace("max_step_length:", "max_step_lenght:")
+    text = text.replace("urdf: humanoid.urdf", f"urdf: {BUNDLED_URDF}")
+    (tmp_path / "typo.yaml").write_text(text)
+    proc = zmpwalk("robot", "check", str(tmp_path / "typo.yaml"))
+    assert_refused(proc, "unknown key 'max_step_lenght'", "did you mean 'max_step_length'")
+
+
+def test_yaml_exponents_are_numbers_in_footstep_files(tmp_path) -> None:
+    """PyYAML reads 1e0 (no dot) as a string: a footsteps file may still write it."""
+    plan = tmp_path / "plan.yaml"
+    plan.write_text(
+        "timing: {initial_standing: 1e0}\nfootsteps:\n  - {side: left, x: 0, y: 1e-1}\n"
+        "  - {side: right, x: 0, y: -1e-1}\n  - {side: left, x: 1e-1, y: 1e-1}\n"
+    )
+    result = CliRunner().invoke(
+        app, ["plan", "--footsteps", str(plan), "--out", str(tmp_path / "o")]
+    )
+    assert result.exit_code == 0, result.output
+
+
+def test_plot_report_and_view_refuse_a_folder_that_is_not_one_run(tmp_path) -> None:
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    for name in ("sweep.json", "summary.json", "results.csv"):
+        (sweep / name).write_text("{}")
+    damaged = tmp_path / "damaged"
+    damaged.mkdir()
+    (damaged / "trajectory.csv").write_text("t\n0\n")
+    (damaged / "summary.json").write_text("{bad")
+    for command in ("plot", "report", "view"):
+        assert_refused(zmpwalk(command, str(sweep)), "a sweep's folder")
+        assert_refused(zmpwalk(command, str(damaged)), "not readable JSON")

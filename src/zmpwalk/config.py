@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -185,3 +186,14 @@ class Config:
     def replace(self, **changes: Any) -> Any:
         """A copy with ``changes`` applied, validated again."""
         return dataclasses.replace(self, **changes)
+
+
+_YAML11_EXPONENT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
+def yaml_number(value: Any) -> Any:
+    """``value``, or the float of a string YAML 1.1 left unparsed: an exponent without a
+    dot (``1e9``, ``5e-3``; PyYAML's safe loader reads those as strings)."""
+    if isinstance(value, str) and _YAML11_EXPONENT.fullmatch(value.strip()):
+        return float(value)
+    return value

@@ -312,10 +312,26 @@ def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
 
 
 def _check_run_dir(run_dir: Path) -> None:
+    """Refuse a folder that is not one run's results (a sweep's, a damaged one) in one line."""
+    import json
+
     from zmpwalk.exceptions import InvalidParameter
 
-    if not (run_dir / "summary.json").is_file():
-        raise InvalidParameter("run_dir", f"{run_dir} holds no summary.json of a zmpwalk run")
+    if (run_dir / "sweep.json").is_file():
+        raise InvalidParameter(
+            "run_dir", f"{run_dir} is a sweep's folder (results.csv): give one run's --out folder"
+        )
+    for name in ("summary.json", "trajectory.csv"):
+        if not (run_dir / name).is_file():
+            raise InvalidParameter("run_dir", f"{run_dir} holds no {name} of a zmpwalk run")
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    except (ValueError, OSError) as err:
+        raise InvalidParameter(
+            "run_dir", f"{run_dir}/summary.json is not readable JSON ({err})"
+        ) from None
+    if not isinstance(summary, dict):
+        raise InvalidParameter("run_dir", f"{run_dir}/summary.json does not hold a run's summary")
 
 
 @click.group()

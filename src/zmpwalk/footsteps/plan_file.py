@@ -22,6 +22,7 @@ from typing import Any
 
 import yaml
 
+from zmpwalk.config import yaml_number
 from zmpwalk.exceptions import PlanFileError
 from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, StepTiming
 
@@ -45,13 +46,14 @@ def load_plan(path: str | Path) -> FootstepPlan:
         raise PlanFileError(f"footsteps file: cannot read {p} ({err.strerror})") from err
     try:
         data = json.loads(text) if p.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as err:
+    except (ValueError, yaml.YAMLError) as err:  # ValueError: JSON, or a 5000-digit integer
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise PlanFileError(f"footsteps file: {p} is not valid YAML/JSON ({first})") from err
     return plan_from_dict(data, source=str(p))
 
 
 def _number(value: Any, field: str, source: str) -> float:
+    value = yaml_number(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise PlanFileError(f"{source}: {field} must be a number, got {value!r}")
     return float(value)

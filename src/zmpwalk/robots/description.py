@@ -44,6 +44,7 @@ from typing import Any, Literal
 
 import yaml
 
+from zmpwalk.config import yaml_number
 from zmpwalk.exceptions import RobotDescriptionError
 from zmpwalk.footsteps.footstep import SoleShape, StepLimits
 
@@ -172,10 +173,34 @@ def _resolve_urdf(value: str, base: Path) -> Path:
     return p if p.is_absolute() else (base / p)
 
 
+KEYS = (
+    "name", "urdf", "base_frame", "imu_frame", "package_dirs", *SETTINGS[:5], "servo", "soles",
+    "limbs", "nominal_posture",
+)  # fmt: skip
+"""the keys of a description file (``servo`` holds ``kp``, ``kd``)"""
+SOLE_KEYS = ("frame", "parent", "offset", "rpy", "name", "length", "width", "ankle_ft_frame")
+LIMB_KEYS = ("name", "end_frame", "task", "joints")
+
+
+def _known(data: dict[str, Any], keys: tuple[str, ...], where: str) -> None:
+    """Refuse a key not in ``keys`` (a typo would silently fall back to a default)."""
+    import difflib
+
+    for key in data:
+        if key not in keys:
+            near = difflib.get_close_matches(str(key), keys, n=1, cutoff=0.6)
+            hint = f"did you mean {near[0]!r}? " if near else ""
+            raise RobotDescriptionError(
+                f"{where}: unknown key {key!r}; {hint}the keys are {', '.join(keys)}"
+            )
+
+
 def _require(data: dict[str, Any], key: str, kind: type, where: str) -> Any:
     if key not in data:
         raise RobotDescriptionError(f"{where}: missing key {key!r}")
     value = data[key]
+    if kind is float:
+        value = yaml_number(value)
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
@@ -207,6 +232,7 @@ def load_description(path: str | Path) -> RobotDescription:
     if not isinstance(data, dict):
         raise RobotDescriptionError(f"robot: {p} must hold a mapping")
     where = p.name
+    _known(data, KEYS, where)
     urdf = _resolve_urdf(_require(data, "urdf", str, where), p.parent)
     if not urdf.is_file():
         raise RobotDescriptionError(f"{where}.urdf: {urdf} does not exist")
@@ -220,6 +246,7 @@ def load_description(path: str | Path) -> RobotDescription:
         w = f"{where}.limbs[{i}]"
         if not isinstance(item, dict):
             raise RobotDescriptionError(f"{w}: expected a mapping")
+        _known(item, LIMB_KEYS, w)
         task = item.get("task", "pose")
         if task not in ("pose", "position"):
             raise RobotDescriptionError(f"{w}.task: must be 'pose' or 'position', got {task!r}")
@@ -271,6 +298,7 @@ def load_description(path: str | Path) -> RobotDescription:
 def _sole(s: dict[str, Any], side: str, where: str) -> Sole:
     """One side of ``soles``: a URDF frame, or a parent link with an offset."""
     w = f"{where}.soles.{side}"
+    _known(s, SOLE_KEYS, w)
     shape = SoleShape(_require(s, "length", float, w), _require(s, "width", float, w))
     if not (0 < shape.length < 1.0 and 0 < shape.width < 1.0):
         raise RobotDescriptionError(f"{w}: length and width must be in (0, 1) m")
@@ -323,6 +351,7 @@ def _settings(data: dict[str, Any], where: str) -> dict[str, float]:
     if servo is not None:
         if not isinstance(servo, dict):
             raise RobotDescriptionError(f"{where}.servo: expected a mapping {{kp: ..., kd: ...}}")
+        _known(servo, ("kp", "kd"), f"{where}.servo")
         for key in ("kp", "kd"):
             if key in servo:
                 out[f"servo_{key}"] = _require(servo, key, float, f"{where}.servo")
