@@ -135,7 +135,7 @@ def test_plan_without_robot_equals_the_bundled_robots_pattern(tmp_path) -> None:
 def test_reusing_an_output_folder_replaces_the_earlier_run(tmp_path) -> None:
     out = tmp_path / "run"
     out.mkdir()
-    for stale in ("sim.csv", "walk.png", "walk.gif"):
+    for stale in ("sim.csv", "walk.png", "walk.gif", "summary.json"):
         (out / stale).write_text("an earlier walk")
     (out / "notes.txt").write_text("the user's own file")
     result = CliRunner().invoke(app, ["plan", "--steps", "2", "--out", str(out)])
@@ -143,6 +143,20 @@ def test_reusing_an_output_folder_replaces_the_earlier_run(tmp_path) -> None:
     names = sorted(p.name for p in out.iterdir())
     assert names == ["notes.txt", "plan.png", "summary.json", "trajectory.csv"]
     assert json.loads((out / "summary.json").read_text())["command"] == "plan"
+
+
+def test_a_folder_of_no_earlier_run_keeps_the_users_files_of_result_names(tmp_path) -> None:
+    """Without an earlier run's summary.json the files are the user's: only the run's own
+    names are written, a report.html or walk.mp4 of theirs stays."""
+    out = tmp_path / "mine"
+    out.mkdir()
+    for name in ("report.html", "walk.mp4"):
+        (out / name).write_text("the user's own")
+    result = CliRunner().invoke(app, ["plan", "--steps", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    for name in ("report.html", "walk.mp4"):
+        assert (out / name).read_text() == "the user's own"
+    assert (out / "trajectory.csv").is_file()
 
 
 def test_ctrl_c_mid_run_leaves_no_result(tmp_path) -> None:

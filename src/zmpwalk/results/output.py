@@ -3,8 +3,9 @@
 Files are written into a hidden staging folder inside the output folder and
 moved into place only when the run has succeeded. A failure or Ctrl-C removes
 the staging folder; the previous run's files are left as they were. Publishing
-removes the files an earlier zmpwalk run left there (known result names only),
-so a folder never mixes two runs.
+removes the files an earlier zmpwalk run left there (known result names only, and
+only beside that run's summary.json), so a folder never mixes two runs and a user's
+own files of those names in another folder are never touched.
 """
 
 from __future__ import annotations
@@ -57,9 +58,10 @@ class ResultSet:
         """Replace the folder's earlier results by the staged ones; return their paths."""
         staged = sorted(p for p in self.staging.iterdir() if not p.name.startswith("."))
         names = {p.name for p in staged}
-        for old in RESULT_FILES:
-            if old not in names:
-                (self.out_dir / old).unlink(missing_ok=True)
+        if (self.out_dir / "summary.json").is_file():  # an earlier run's folder
+            for old in RESULT_FILES:
+                if old not in names:
+                    (self.out_dir / old).unlink(missing_ok=True)
         published = []
         for p in staged:
             target = self.out_dir / p.name
