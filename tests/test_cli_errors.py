@@ -292,3 +292,9 @@ def test_plot_report_and_view_refuse_a_folder_that_is_not_one_run(tmp_path) -> N
     for command in ("plot", "report", "view"):
         assert_refused(zmpwalk(command, str(sweep)), "a sweep's folder")
         assert_refused(zmpwalk(command, str(damaged)), "not readable JSON")
+
+
+def test_an_errors_unit_in_brackets_reaches_the_terminal(tmp_path) -> None:
+    """rich read '[s]' as a style tag and dropped it ('must be > 0 , got 0')."""
+    proc = zmpwalk("plan", "--single-support", "0", "--out", str(tmp_path / "o"))
+    assert_refused(proc, "must be > 0 [s], got 0")

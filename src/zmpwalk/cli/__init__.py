@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 import click
+from rich.markup import escape
 
 from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
@@ -38,7 +39,7 @@ def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
         try:
             return command(*args, **kwargs)
         except ZmpwalkError as err:
-            err_console.print(f"[bold red]error:[/] {message_of(err)}")
+            err_console.print(f"[bold red]error:[/] {escape(message_of(err))}")
             raise SystemExit(2) from None
 
     return wrapper
@@ -73,8 +74,8 @@ def main() -> None:
         err_console.print("aborted: no result written")
         raise SystemExit(130) from None
     except click.UsageError as err:
-        err_console.print(f"[bold red]error:[/] {err.format_message()}")
+        err_console.print(f"[bold red]error:[/] {escape(err.format_message())}")
         raise SystemExit(2) from None
     except click.ClickException as err:
-        err_console.print(f"[bold red]error:[/] {err.format_message()}")
+        err_console.print(f"[bold red]error:[/] {escape(err.format_message())}")
         raise SystemExit(err.exit_code) from None

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import click
+from rich.markup import escape
 
 from zmpwalk.cli import settings as cli_settings
 from zmpwalk.cli.console import report_plan, report_simulation, stage_progress
@@ -367,7 +368,7 @@ def robot_init(urdf: Path, out: Path | None, package_dirs: tuple[Path, ...]) -> 
         result = write_description(urdf, out, package_dirs)
         click.echo(f"  wrote {out}")
     for note in result.notes:
-        err_console.print(f"note: {note}")
+        err_console.print(f"note: {escape(note)}")
 
 
 @robot.command("check")

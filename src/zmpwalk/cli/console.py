@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeRemainingColumn
 
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
@@ -35,7 +36,7 @@ class StageProgress:
             self.progress.update(self.task, total=n, completed=k + 1)
 
     def wrote(self, path: Path) -> None:
-        out_console.print(f"  wrote {path}")
+        out_console.print(f"  wrote {escape(str(path))}")
 
 
 @contextmanager
@@ -114,7 +115,7 @@ def report_simulation(summary: dict[str, Any]) -> None:
     for push in s["pushes"]:
         out_console.print("  " + _push_line(push, summary["command"]))
     if summary.get("video_note"):
-        out_console.print(f"  {summary['video_note']}")
+        out_console.print(f"  {escape(str(summary['video_note']))}")
 
 
 def _push_line(push: dict[str, Any], command: str) -> str:

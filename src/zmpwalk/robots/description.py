@@ -45,7 +45,7 @@ from typing import Any, Literal
 import yaml
 
 from zmpwalk.config import yaml_number
-from zmpwalk.exceptions import RobotDescriptionError
+from zmpwalk.exceptions import InvalidParameter, RobotDescriptionError
 from zmpwalk.footsteps.footstep import SoleShape, StepLimits
 
 TaskKind = Literal["pose", "position"]
@@ -299,7 +299,10 @@ def _sole(s: dict[str, Any], side: str, where: str) -> Sole:
     """One side of ``soles``: a URDF frame, or a parent link with an offset."""
     w = f"{where}.soles.{side}"
     _known(s, SOLE_KEYS, w)
-    shape = SoleShape(_require(s, "length", float, w), _require(s, "width", float, w))
+    try:
+        shape = SoleShape(_require(s, "length", float, w), _require(s, "width", float, w))
+    except InvalidParameter as err:
+        raise RobotDescriptionError(f"{w}.{err.field}: {err.message}") from None
     if not (0 < shape.length < 1.0 and 0 < shape.width < 1.0):
         raise RobotDescriptionError(f"{w}: length and width must be in (0, 1) m")
     ft = s.get("ankle_ft_frame")

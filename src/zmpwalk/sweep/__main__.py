@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import click
+from rich.markup import escape
 
 from zmpwalk.cli import user_errors
 from zmpwalk.cli.console import err_console
@@ -18,7 +19,7 @@ def main() -> None:
     try:
         sweep.main(prog_name="python -m zmpwalk.sweep", standalone_mode=False)
     except click.UsageError as err:
-        err_console.print(f"[bold red]error:[/] {err.format_message()}")
+        err_console.print(f"[bold red]error:[/] {escape(err.format_message())}")
         raise SystemExit(2) from None
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
+from rich.markup import escape
 
 from zmpwalk.cli.options import GroupedCommand, option
 
@@ -51,4 +52,4 @@ def sweep(
         + (f"; {s['errors']} runs failed (see the error column)" if s["errors"] else "")
     )
     for name in ("results.csv", "summary.json", *s.get("figures", [])):
-        out_console.print(f"  wrote {Path(out_dir) / name}")
+        out_console.print(f"  wrote {escape(str(Path(out_dir) / name))}")
