@@ -298,3 +298,10 @@ def test_an_errors_unit_in_brackets_reaches_the_terminal(tmp_path) -> None:
     """rich read '[s]' as a style tag and dropped it ('must be > 0 , got 0')."""
     proc = zmpwalk("plan", "--single-support", "0", "--out", str(tmp_path / "o"))
     assert_refused(proc, "must be > 0 [s], got 0")
+
+
+def test_a_command_file_row_past_the_limits_names_the_file(tmp_path) -> None:
+    commands = tmp_path / "cmd.csv"
+    commands.write_text("t,vx,vy,wz\n0,0.1,0,0\n2,0,0.9,0\n")
+    proc = zmpwalk("plan", "--commands", str(commands), "--out", str(tmp_path / "o"))
+    assert_refused(proc, str(commands), "t = 2 s", "vy_max")

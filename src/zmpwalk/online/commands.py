@@ -26,7 +26,11 @@ class Command(NamedTuple):
 class CommandSchedule:
     """Commands in time order; each holds from its ``t`` until the next one's."""
 
-    def __init__(self, rows: tuple[Command, ...] | list[Command]) -> None:
+    def __init__(
+        self, rows: tuple[Command, ...] | list[Command], source: str | None = None
+    ) -> None:
+        self.source = source
+        """the command file the rows come from, if any (errors name it)"""
         rows = tuple(rows)
         if not rows:
             raise CommandFileError("a command schedule needs at least one row")
@@ -109,4 +113,4 @@ def load_commands(path: str | Path) -> CommandSchedule:
         raise CommandFileError(f"{p}: row 1: empty file, expected the header {','.join(COLUMNS)}")
     if not rows:
         raise CommandFileError(f"{p}: row 2: no command rows after the header")
-    return CommandSchedule(rows)
+    return CommandSchedule(rows, source=str(p))

@@ -13,6 +13,7 @@ from zmpwalk.exceptions import InvalidParameter, check_positive
 from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, SoleShape, StepLimits, StepTiming
 from zmpwalk.online.commands import CommandSchedule
 from zmpwalk.online.config import QpMpcConfig
+from zmpwalk.online.errors import CommandFileError
 from zmpwalk.online.walker import Landing, OnlineWalker
 from zmpwalk.reference.gait import GaitSamples
 from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
@@ -91,6 +92,10 @@ def roll_out(
         try:
             walker.set_command(row.vx, row.vy, row.wz)
         except InvalidParameter as exc:
+            if commands.source is not None:
+                raise CommandFileError(
+                    f"{commands.source}: the row of t = {row.t:g} s: {exc}"
+                ) from None
             raise InvalidParameter(exc.field, f"command at t = {row.t:g} s: {exc}") from None
     walker.set_command(0.0, 0.0, 0.0)
     dt = walker.config.dt

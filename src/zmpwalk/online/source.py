@@ -64,7 +64,9 @@ class OnlineWalk(Config):
             return self.commands
         rows = [r for r in self.commands.rows if r.t < self.duration - 1e-9]
         rows = rows or [Command(0.0, *self.commands.at(0.0))]
-        return CommandSchedule([*rows, Command(self.duration, 0.0, 0.0, 0.0)])
+        return CommandSchedule(
+            [*rows, Command(self.duration, 0.0, 0.0, 0.0)], source=self.commands.source
+        )
 
     def n_samples(self, dt: float) -> int:
         """Samples of the walk at period ``dt`` [s]."""
