@@ -159,7 +159,8 @@ def test_a_folder_of_no_earlier_run_keeps_the_users_files_of_result_names(tmp_pa
     assert (out / "trajectory.csv").is_file()
 
 
-def test_ctrl_c_mid_run_leaves_no_result(tmp_path) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_mid_run_leaves_no_result(tmp_path, sig) -> None:
     out = tmp_path / "walk"
     proc = subprocess.Popen(
         [sys.executable, "-m", "zmpwalk", "walk", "--steps", "30", "--no-video", "--out", str(out)],
@@ -171,11 +172,11 @@ def test_ctrl_c_mid_run_leaves_no_result(tmp_path) -> None:
         if "simulation" in line or time.monotonic() > deadline:
             break
     time.sleep(1.0)  # well inside the closed loop (30 steps: ~3 s at ~10x real time)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
     assert "Traceback" not in err
-    assert not out.exists() or not [p for p in out.iterdir()]
+    assert not out.exists() or not list(out.iterdir())  # no staging folder left either
 
 
 def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> None:

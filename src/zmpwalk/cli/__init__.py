@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import os
+import signal
 from collections.abc import Callable
 from typing import Any
 
@@ -64,10 +65,15 @@ for _command in (
     app.add_command(_command)
 
 
+def _terminated(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt  # the cleanup of Ctrl-C: the staged results are removed
+
+
 def main() -> None:
     """Entry point of the ``zmpwalk`` command."""
     # MuJoCo picks its OpenGL backend when first imported: offscreen EGL unless set.
     os.environ.setdefault("MUJOCO_GL", "egl")
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         app.main(prog_name="zmpwalk", standalone_mode=False)
     except click.exceptions.Abort:
