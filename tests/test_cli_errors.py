@@ -306,3 +306,18 @@ def test_a_command_file_row_past_the_limits_names_the_file(tmp_path) -> None:
     commands.write_text("t,vx,vy,wz\n0,0.1,0,0\n2,0,0.9,0\n")
     proc = zmpwalk("plan", "--commands", str(commands), "--out", str(tmp_path / "o"))
     assert_refused(proc, str(commands), "t = 2 s", "vy_max")
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--controller", "mpc", "--np", "60000", "--nc", "60000", "--nl", "60000"],
+         ("--np", "[1, 4000]")),
+        (["--preview-time", "1e9"], ("--preview-time", "(0, 20]")),
+    ],
+    ids=["mpc-horizon", "preview-time"],
+)  # fmt: skip
+def test_a_controller_horizon_too_long_for_memory_is_refused(tmp_path, args, words) -> None:
+    """Np = 60000 allocated 27 GiB and a 1e9 s preview 1.5 TiB (tracebacks)."""
+    proc = zmpwalk("plan", "--steps", "2", *args, "--out", str(tmp_path / "o"))
+    assert_refused(proc, *words)

@@ -34,6 +34,10 @@ from zmpwalk.tracking.cart_table import AugmentedModel, CartTable
 from zmpwalk.tracking.preview import solve_preview
 from zmpwalk.tracking.tracker import LinearZmpTracker, TrackingGains
 
+MAX_HORIZON = 4000
+"""[samples] longest MPC horizon: 20 s at 5 ms; its dense Np x Nc matrices stay under
+1 GB (60000 asked for 27 GiB)"""
+
 
 @dataclass(frozen=True)
 class MpcConfig(Config):
@@ -41,9 +45,27 @@ class MpcConfig(Config):
 
     name: ClassVar[str] = "mpc"
 
-    Np: int = param(320, "MPC prediction horizon Np", "samples", ge=1, integer=True, flag="np")
-    Nc: int = param(320, "MPC control horizon Nc (<= Np)", "samples", ge=1, integer=True, flag="nc")
-    Nl: int = param(320, "MPC preview horizon Nl (<= Np)", "samples", ge=1, integer=True, flag="nl")
+    Np: int = param(
+        320, "MPC prediction horizon Np", "samples", ge=1, le=MAX_HORIZON, integer=True, flag="np"
+    )
+    Nc: int = param(
+        320,
+        "MPC control horizon Nc (<= Np)",
+        "samples",
+        ge=1,
+        le=MAX_HORIZON,
+        integer=True,
+        flag="nc",
+    )
+    Nl: int = param(
+        320,
+        "MPC preview horizon Nl (<= Np)",
+        "samples",
+        ge=1,
+        le=MAX_HORIZON,
+        integer=True,
+        flag="nl",
+    )
     r_w: float = param(1e-3, "MPC weight r_w on the jerk increments (R = r_w I)", gt=0.0, flag="rw")
     q: tuple[float, ...] | None = param(
         None, "diagonal of Q (length Np, all > 0); default 1/ln(i+1), i = 1..Np", cli=False

@@ -34,7 +34,9 @@ class PreviewConfig(Config):
     Q_x: float = param(
         0.0, "weight on the state increment dx_m (0 in Kajita 2003)", ge=0.0, cli=False
     )
-    preview_time: float = param(1.6, "preview window of the preview controller", "s", gt=0.0)
+    preview_time: float = param(
+        1.6, "preview window of the preview controller", "s", gt=0.0, le=20.0
+    )
 
     def preview_length(self, dt: float) -> int:
         """N_l: the number of previewed samples at period ``dt`` [s]."""
