@@ -321,3 +321,23 @@ def test_a_controller_horizon_too_long_for_memory_is_refused(tmp_path, args, wor
     """Np = 60000 allocated 27 GiB and a 1e9 s preview 1.5 TiB (tracebacks)."""
     proc = zmpwalk("plan", "--steps", "2", *args, "--out", str(tmp_path / "o"))
     assert_refused(proc, *words)
+
+
+def test_a_failed_run_into_new_nested_folders_leaves_none(tmp_path) -> None:
+    """Refused at the joint resolution (after the output folder was made): the folders
+    the run created, parents included, are removed again."""
+    out = tmp_path / "nest" / "a" / "b"
+    proc = zmpwalk(
+        "walk", "--steps", "2", "--no-video", "--single-support", "0.05", "--double-support",
+        "0.01", "--out", str(out),
+    )  # fmt: skip
+    assert_refused(proc, "joint velocity limits")
+    assert not (tmp_path / "nest").exists()
+
+
+def test_sweep_out_naming_a_file_is_refused(tmp_path) -> None:
+    target = tmp_path / "a_file"
+    target.write_text("mine")
+    spec = Path(__file__).parents[1] / "examples" / "sweep.yaml"
+    assert_refused(zmpwalk("sweep", str(spec), "--out", str(target)), "--out", "not a folder")
+    assert target.read_text() == "mine"

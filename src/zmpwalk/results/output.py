@@ -40,7 +40,8 @@ class ResultSet:
 
     def __init__(self, out_dir: Path | str) -> None:
         self.out_dir = check_out_dir(out_dir)
-        self._created = not self.out_dir.exists()
+        # the folders this run creates, the output folder first (removed again when empty)
+        self._created = [d for d in (self.out_dir, *self.out_dir.parents) if not d.exists()]
         try:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             self.staging = Path(tempfile.mkdtemp(prefix=".zmpwalk-", dir=self.out_dir))
@@ -78,8 +79,10 @@ class ResultSet:
         self._remove_created()
 
     def _remove_created(self) -> None:
-        if self._created and self.out_dir.is_dir() and not any(self.out_dir.iterdir()):
-            self.out_dir.rmdir()
+        for d in self._created:
+            if not d.is_dir() or any(d.iterdir()):
+                return
+            d.rmdir()
 
     def __enter__(self) -> ResultSet:
         return self

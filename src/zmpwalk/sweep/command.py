@@ -31,8 +31,10 @@ def sweep(
 ) -> None:
     """Run a campaign of walks or stands from SPEC (YAML): results.csv, summary.json, figures."""
     from zmpwalk.cli.console import out_console
+    from zmpwalk.results.output import check_out_dir
     from zmpwalk.sweep.runner import run_sweep
 
+    check_out_dir(out_dir)
     try:
         result = run_sweep(spec, out_dir, workers=workers, address=address, figures=not no_figures)
     except KeyboardInterrupt:
