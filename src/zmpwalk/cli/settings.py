@@ -19,6 +19,7 @@ from zmpwalk.cli.options import FieldOption, Values, option
 from zmpwalk.config import params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
+from zmpwalk.footsteps.footstep import walk_duration
 from zmpwalk.memory import MemoryUse, check_memory
 from zmpwalk.online.commands import CommandSchedule, load_commands
 from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig
@@ -218,8 +219,8 @@ def footstep_plan(
     # the run's length before its footprints: a walk too long for memory is refused now
     dt = values.get("dt") or 0.0
     dt = dt if 0.0 < dt < float("inf") else PatternConfig().dt  # a bad --dt: refused later
-    length = timing.initial_standing + (standard.steps + 1) * timing.step_period
-    check_memory(MemoryUse.pattern(round((length + timing.final_standing) / dt) + 1, dt))
+    length = walk_duration(standard.n_steps, timing)
+    check_memory(MemoryUse.pattern(round(length / dt) + 1, dt))
     return standard.plan(timing)
 
 

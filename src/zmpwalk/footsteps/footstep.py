@@ -115,6 +115,17 @@ class StepLimits(Config):
             )
 
 
+def walk_duration(n_steps: int, timing: StepTiming) -> float:
+    """Length [s] of a walk of ``n_steps`` steps: standing, each step (DS then SS), a last
+    DS, standing."""
+    return (
+        timing.initial_standing
+        + max(n_steps, 0) * timing.step_period
+        + timing.double_support
+        + timing.final_standing
+    )
+
+
 @dataclass(frozen=True)
 class FootstepPlan:
     """Footprints in landing order and the timing of the walk."""
@@ -130,13 +141,7 @@ class FootstepPlan:
     @property
     def duration(self) -> float:
         """Length of the walk [s]: standing, each step (DS then SS), a last DS, standing."""
-        t = self.timing
-        return (
-            t.initial_standing
-            + max(self.n_steps, 0) * t.step_period
-            + t.double_support
-            + t.final_standing
-        )
+        return walk_duration(self.n_steps, self.timing)
 
     def validate(
         self, limits: StepLimits | None = None, sole: SoleShape | None = None

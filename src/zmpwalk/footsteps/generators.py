@@ -159,6 +159,11 @@ class StandardWalk(Config):
     turn: float = param(0.0, "heading change per step; with step_length 0, turn in place", "rad")
     sideways: bool = param(False, "walk sideways (left if step_length > 0)")
 
+    @property
+    def n_steps(self) -> int:
+        """Steps of :meth:`plan`: two per stride sideways, else ``steps`` and the closing one."""
+        return 2 * self.steps if self.sideways else self.steps + 1
+
     def plan(self, timing: StepTiming | None = None) -> FootstepPlan:
         """The footstep plan of this walk with ``timing``."""
         if self.sideways:

@@ -175,7 +175,6 @@ class OnlineWalker:
         self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
         self._z_t0 = 0
         self._z_rise = 0.0  # [m] a lengthened swing's lift over its quintic (at mid-time)
-        self._z_span = 1.0  # [s] the retimed height profile's duration
         self.recovery_steps: list[RecoveryStep] = []
         """every recovery step that landed, in order"""
         self.triggers: list[tuple[float, str]] = []
@@ -452,7 +451,6 @@ class OnlineWalker:
         D = (self._pl - self._pk) * dt
         self._z_coef = _quintic(np.array([z]), np.array([vz]), np.zeros(1), np.zeros(1), D)
         self._z_t0 = self._pk
-        self._z_span = D
         self._z_rise = 0.5 * self.config.step_height if rise else 0.0
 
     # ------------------------------------------------------------------- tick
@@ -743,9 +741,11 @@ class OnlineWalker:
             z = float(zw @ self._z_coef[:, 0])
             vz = float(zd @ self._z_coef[:, 0])
             if self._z_rise:  # + rise h(tz / D): no change at either end
-                h, dh = _lift(tz / self._z_span)
+                assert self._pl is not None
+                span = (self._pl - self._z_t0) * dt  # D of _retime_lift (landing fixed since)
+                h, dh = _lift(tz / span)
                 z += self._z_rise * h
-                vz += self._z_rise * dh / self._z_span
+                vz += self._z_rise * dh / span
             z = max(0.0, z)
         else:
             t_ss = (self._pl or self._n_ss * self._s) * dt

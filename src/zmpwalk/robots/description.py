@@ -173,8 +173,10 @@ def _resolve_urdf(value: str, base: Path) -> Path:
     return p if p.is_absolute() else (base / p)
 
 
+_LENGTHS = tuple(k for k in SETTINGS if not k.startswith("servo_"))
+"""the settings given as top-level lengths (the servo gains are under ``servo``)"""
 KEYS = (
-    "name", "urdf", "base_frame", "imu_frame", "package_dirs", *SETTINGS[:5], "servo", "soles",
+    "name", "urdf", "base_frame", "imu_frame", "package_dirs", *_LENGTHS, "servo", "soles",
     "limbs", "nominal_posture",
 )  # fmt: skip
 """the keys of a description file (``servo`` holds ``kp``, ``kd``)"""
@@ -347,7 +349,7 @@ _BOUNDS = {
 def _settings(data: dict[str, Any], where: str) -> dict[str, float]:
     """The per-robot settings the file gives, checked against their bounds."""
     out: dict[str, float] = {}
-    for key in ("com_height", "step_width", "step_length", "max_step_length", "max_step_width"):
+    for key in _LENGTHS:
         if key in data:
             out[key] = _require(data, key, float, where)
     servo = data.get("servo")
@@ -376,11 +378,11 @@ def _settings(data: dict[str, Any], where: str) -> dict[str, float]:
 def _check_width(desc: RobotDescription, where: str) -> None:
     """The widest stance holds the robot's own and two soles side by side (after derivation)."""
     sole = max(desc.soles[s].shape.width for s in ("left", "right"))
-    least = max(desc.step_width, StepLimits().min_step_width, sole)
+    apart = StepLimits().min_step_width
+    least = max(desc.step_width, apart, sole)
     if desc.max_step_width < least:
         given = "derived" if "max_step_width" in desc.derived else "given"
         raise RobotDescriptionError(
             f"{where}.max_step_width: must be >= {least:g} m (step_width, min_step_width "
-            f"{StepLimits().min_step_width:g} m and the sole width), got {desc.max_step_width:g} "
-            f"({given})"
+            f"{apart:g} m and the sole width), got {desc.max_step_width:g} ({given})"
         )

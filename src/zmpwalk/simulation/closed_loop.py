@@ -250,14 +250,10 @@ _RECORDED = (
 )  # fmt: skip
 
 
-def push_force(pushes: tuple[Push, ...], t: float, h: float = 0.0) -> np.ndarray:
-    """The pushes' mean force over [t, t + h) [s], world (3,) [N] (``h`` = 0: at ``t``)."""
+def push_force(pushes: tuple[Push, ...], t: float, h: float) -> np.ndarray:
+    """The pushes' mean force over the physics step [t, t + h) [s], world (3,) [N]."""
     total = np.zeros(3)
     for p in pushes:
-        if h <= 0.0:
-            if p.time <= t < p.time + p.duration:
-                total += p.force()
-            continue
         overlap = min(t + h, p.time + p.duration) - max(t, p.time)
         if overlap > 0.0:
             total += p.force() * (overlap / h)
