@@ -2,13 +2,14 @@
 
 Standing (zero command, 4 s, push over 0.1 s on the pelvis at t = 1 s) and walking
 (0.2 m/s, 8 s, pushes at three phases of one step), bisection on the impulse per
-direction; 'survived' means the robot did not fall. Then the capture-point
+direction ('survived': the robot did not fall), and standing a scan of every whole
+N s from 24 to 46 (``scan``: survival is not monotone in J). Then the capture-point
 prediction (xi = J / (m omega) beyond the sole edge less the trigger margin: a step
 is needed) against what the simulation did, and the capture bound of a sideways push
 towards the loaded foot (``bounds``: the push-side foot must step out, after the other
 foot has stepped beside it; the ankle holds the capture point at the loaded sole's
 outer edge meanwhile). Run by hand:
-``.venv/bin/python bench/bench_recovery.py [standing] [walking] [grid] [theory]
+``.venv/bin/python bench/bench_recovery.py [standing] [scan] [walking] [grid] [theory]
 [bounds] [FIELD=VALUE ...]`` (RecoveryConfig overrides)
 (a few minutes on one core).
 """
@@ -47,10 +48,17 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
     inward = max(limits.min_step_width, w + limits.sole_clearance)
     p = 0.5 * step_width + 0.5 * w  # the loaded sole's outer edge, from the feet midpoint
     reach = 0.5 * step_width - inward + limits.max_step_width + 0.5 * w
-    T = 2 * (rec.double_support + rec.single_support)
+    # the unloaded foot lifts at the trigger and steps in (inner single support), then
+    # the loaded one steps out after a double support
+    T = rec.inner_single_support + rec.double_support + rec.single_support
     J = capture_bound(m, omega, 0.0, p, reach, T)
     print(f"standing y: two steps in {T:.2f} s, outer edge {reach:.3f} m: bound {J:.1f} N s")
-    for T in (0.4, 0.5):
+    T2 = 2 * (rec.double_support + rec.single_support)
+    J2 = capture_bound(m, omega, 0.0, p, reach, T2)
+    print(
+        f"  with a double support before the first and two equal steps ({T2:.2f} s): {J2:.1f} N s"
+    )
+    for T in (0.3, 0.5):
         print(
             f"  with both steps in {T:.2f} s: {capture_bound(m, omega, 0.0, p, reach, T):.1f} N s"
         )
@@ -120,7 +128,7 @@ def main() -> None:
         return lo
 
     only = [a for a in sys.argv[1:] if "=" not in a] or [
-        "standing", "walking", "grid", "theory", "bounds"
+        "standing", "scan", "walking", "grid", "theory", "bounds"
     ]  # fmt: skip
     if "bounds" in only:
         rec = RecoveryConfig(**overrides)
@@ -136,6 +144,14 @@ def main() -> None:
             off = largest(0.0, 4.0, 1.0, direction, False)
             print(f"standing {direction:>2s}: with steps {on:5.1f} N s, ankle only {off:5.1f} N s",
                   flush=True)  # fmt: skip
+    if "scan" in only:
+        # survival at every whole N s from 24 to 46 (bisection assumes a monotone outcome)
+        for direction in ("x", "-x", "y", "-y"):
+            row = "".join(
+                "." if run(0.0, 4.0, Push(1.0, float(J), direction), True)[0].fell else "+"
+                for J in range(24, 47)
+            )
+            print(f"standing {direction:>2s}, 24...46 N s (+ survived): {row}", flush=True)
     if "walking" in only:
         for name, t in PHASES.items():
             row = [

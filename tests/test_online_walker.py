@@ -216,7 +216,12 @@ def test_commands_beyond_the_limits_are_refused() -> None:
 def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
     from zmpwalk.online.config import RecoveryConfig
 
-    for name in ("single_support", "walking_single_support", "min_landing_time"):
+    for name in (
+        "single_support",
+        "walking_single_support",
+        "min_landing_time",
+        "inner_single_support",
+    ):
         with pytest.raises(InvalidParameter) as info:
             OnlineWalker(recovery=RecoveryConfig(**{name: 0.15}))
         assert info.value.field == name and "whole multiple" in str(info.value)

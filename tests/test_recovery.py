@@ -164,18 +164,19 @@ def test_walking_push_to_the_swing_side_late_in_single_support_lengthens_the_swi
 
 @pytest.mark.parametrize("direction", ["y", "-y"])
 def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, direction):
-    """Pushed sideways, the unloaded foot steps beside the loaded one, then the loaded one
-    steps out: the capture point xi(T) = p + (xi_0 - p) exp(omega T) (Koolen 2012), the
-    ankle holding it at the loaded sole's outer edge p, must lie inside the outward
-    sole when it lands after T = 2 (double + single support). That bounds the impulse
-    (computed here); the robot survives 0.9 of it and falls at 1.1."""
+    """Pushed sideways, the unloaded foot lifts at once and steps in beside the loaded
+    one in a short single support, then the loaded one steps out: the capture point
+    xi(T) = p + (xi_0 - p) exp(omega T) (Koolen 2012), the ankle holding it at the loaded
+    sole's outer edge p, must lie inside the outward sole when it lands after
+    T = inner single + double + single support. That bounds the impulse (computed
+    here); the robot survives 0.9 of it and falls at 1.1."""
     d, rc = bundled.description, RecoveryConfig()
     lim = d.step_limits()
     omega = math.sqrt(9.81 / d.com_height)
     w, half = d.soles["left"].shape.width, 0.5 * QpMpcConfig().step_width
     p = half + 0.5 * w
     reach = half - max(lim.min_step_width, w + lim.sole_clearance) + lim.max_step_width + 0.5 * w
-    T = 2.0 * (rc.double_support + rc.single_support)
+    T = rc.inner_single_support + rc.double_support + rc.single_support
     bound = bundled.mass * omega * (p + (reach - p) * math.exp(-omega * T))
     print(f"two-step capture bound {bound:.1f} N s")
     for scale, falls in ((0.9, False), (1.1, True)):
@@ -184,11 +185,16 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
         assert log.fell is falls, scale
         if not falls:
             sign = 1.0 if direction == "y" else -1.0
-            steps = src.walker.recovery_steps
-            assert [s.side for s in steps[:2]] == (
-                ["right", "left"] if sign > 0 else ["left", "right"]
+            first, second = src.walker.recovery_steps[:2]
+            assert (first.side, second.side) == (
+                ("right", "left") if sign > 0 else ("left", "right")
             )
-            assert sign * steps[1].y > half + 0.1  # the loaded foot stepped out
+            # the first step lifts at the trigger, lands one inner single support later
+            assert first.t_land - first.t_trigger == pytest.approx(rc.inner_single_support)
+            assert second.t_land - first.t_land == pytest.approx(
+                rc.double_support + rc.single_support
+            )
+            assert sign * second.y > half + 0.2  # stepped out
 
 
 def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):

@@ -111,12 +111,15 @@ class RecoveryConfig(Config):
     whole multiples of the MPC sampling period. Recovery steps last ``single_support`` +
     ``double_support`` standing and ``walking_single_support`` + ``double_support``
     walking; standing, they end when a step lands beside the other foot, walking after
-    ``steps`` landings without a new trigger (the interrupted swing's included). A standing step starts from rest beside the
-    other foot and is short, so it can be quick; a walking one cuts a swing under
-    way, and cutting it to one MPC sample asks the swing foot for hundreds of m/s^2
-    and lands hard, so it is slower. A walking push out past the stance foot, where
-    the swing foot cannot go, is met with the quick standing timing instead: the
-    swing lands beside the stance foot and the stance foot steps out soon
+    ``steps`` landings without a new trigger (the interrupted swing's included). A
+    standing step starts from rest beside the other foot and is short, so it can be
+    quick; pushed sideways, the unloaded foot lifts at the trigger and steps in beside
+    the loaded one in ``inner_single_support`` (low: ``inner_step_height``), then the
+    loaded one steps out. A walking one cuts a swing under way, and cutting it to one
+    MPC sample asks the swing foot for hundreds of m/s^2 and lands hard, so it is
+    slower. A walking push out past the stance foot, where the swing foot cannot go, is
+    met with the quick standing timing instead: the swing lands beside the stance foot
+    and the stance foot steps out soon
     (bisection figures and capture bounds in docs/simulation.md).
     """
 
@@ -151,6 +154,14 @@ class RecoveryConfig(Config):
         0.1, "double support of a recovery step (and before the first one)", "s", gt=0.0,
         cli=False,
     )  # fmt: skip
+    inner_single_support: float = param(
+        0.1, "standing, capture point heading sideways (within 30 deg): single support of "
+        "the first step, the unloaded foot's, which lifts at the trigger and steps in beside "
+        "the loaded one", "s", gt=0.0, cli=False,
+    )  # fmt: skip
+    inner_step_height: float = param(
+        0.02, "standing: swing apex of that first sideways step in", "m", ge=0.0, cli=False
+    )
     quick_outward: bool = param(
         True, "walking: meet a push out past the stance foot with quick steps (the "
         "standing recovery's timing; off: walking_single_support)", cli=False,

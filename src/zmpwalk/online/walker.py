@@ -151,7 +151,7 @@ class OnlineWalker:
         )
         self._nominal = (self._n_ds, self._n_ss)
         self._rec = self._rec_walk = self._nominal
-        self._n_lead = 1
+        self._n_lead = self._n_inner = 1
         if recovery is not None:
             self._n_lead = _check_period_multiple(
                 "min_landing_time", recovery.min_landing_time, "T", T
@@ -160,6 +160,9 @@ class OnlineWalker:
             self._rec = (
                 n_ds,
                 _check_period_multiple("single_support", recovery.single_support, "T", T),
+            )
+            self._n_inner = _check_period_multiple(
+                "inner_single_support", recovery.inner_single_support, "T", T
             )
             self._rec_walk = (
                 n_ds,
@@ -174,6 +177,7 @@ class OnlineWalker:
         self._t_trigger = 0.0
         self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
         self._z_t0 = 0
+        self._apex: float | None = None  # [m] this swing's apex (None: step_height)
         self._z_rise = 0.0  # [m] a lengthened swing's lift over its quintic (at mid-time)
         self.recovery_steps: list[RecoveryStep] = []
         """every recovery step that landed, in order"""
@@ -384,7 +388,15 @@ class OnlineWalker:
         # first, towards the other; the loaded one steps out next (no crossing)
         lead: Side = "right" if lateral >= 0.0 else "left"
         self._begin_recovery("standing")
-        self._start_walking(lead, self._rec[0])
+        if abs(lateral) <= 0.5 * math.sqrt(3.0) * float(np.linalg.norm(d)):
+            self._start_walking(lead, self._rec[0])
+            return
+        # heading sideways: the foot away from xi carries no weight, it lifts now and its
+        # short step in beside the loaded foot is quick and low
+        self._start_walking(lead, 0)
+        self._end_phase()
+        self._pl = self._n_inner * self._s
+        self._apex = rc.inner_step_height
 
     def _feedback(self) -> None:
         """At a replan: restart from the estimate when its capture point strays from the plan's."""
@@ -526,6 +538,7 @@ class OnlineWalker:
                     if not self._recovering:
                         self._end_recovery()
             self._z_coef = None
+            self._apex = None
             self._landed_since = True
             self._target = None
             self._kind = "ds"
@@ -750,7 +763,7 @@ class OnlineWalker:
         else:
             t_ss = (self._pl or self._n_ss * self._s) * dt
             h, dh = _lift(self._pk * dt / t_ss)
-            H = self.config.step_height
+            H = self.config.step_height if self._apex is None else self._apex
             z, vz = H * h, H * dh / t_ss
         self._swing_pose = np.array([p[0], p[1], z, p[2]])
         self._swing_vel = np.array([v[0], v[1], vz, v[2]])
