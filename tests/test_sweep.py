@@ -7,6 +7,7 @@ import csv
 import dataclasses
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -251,6 +252,38 @@ def test_the_command_prints_one_line_and_exits_2(tmp_path: Path) -> None:
     lines = done.stderr.strip().splitlines()
     assert lines == ["error: vary.friction.uniform: empty range: lo must be < hi, got lo 1, hi 0.5"]
     assert not (tmp_path / "o").exists()
+
+
+def test_a_ray_address_nothing_answers_at_is_refused_before_anything_is_written(
+    tmp_path: Path,
+) -> None:
+    """ray.init waits minutes on an address no server answers at, then raises; the sweep
+    refuses it up front (a TCP connection within 5 s), naming --address, exit 2."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]  # free, and closed once the probe is
+    spec = _write(tmp_path, {"run": "stand", "options": {"duration": 1.0}, "runs": 2})
+    out = tmp_path / "out"
+    for address, words in (
+        (f"127.0.0.1:{port}", f"no Ray cluster answers at 127.0.0.1:{port}"),
+        ("notahost.invalid:6379", "no Ray cluster answers"),
+        ("10.0.0.1", "must be HOST:PORT"),
+        ("10.0.0.1:99999", "must be HOST:PORT"),
+    ):
+        with pytest.raises(SpecError) as err:
+            run_sweep(spec, out, address=address, progress=False)
+        assert err.value.field == "address" and words in err.value.message, address
+    assert not out.exists()
+    done = subprocess.run(
+        [sys.executable, "-m", "zmpwalk", "sweep", str(spec), "--out", str(out),
+         "--address", f"127.0.0.1:{port}"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"error: --address: no Ray cluster answers at 127.0.0.1:{port} (Connection refused)"
+    ]
+    assert not out.exists()
 
 
 def test_physics_set_on_a_copy_equal_the_builders_model(bundled: RobotModel) -> None:

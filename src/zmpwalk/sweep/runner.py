@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import socket
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -80,6 +81,7 @@ def run_sweep(
     ):
         raise SpecError("workers", f"must be an integer >= 1, got {workers!r}")
     runs = check_runs(spec)
+    check_address(address)
     serial = workers == 1 and address is None
     if not serial and importlib.util.find_spec("ray") is None:
         raise ZmpwalkError(
@@ -133,6 +135,25 @@ def run_sweep(
     return result
 
 
+def check_address(address: str | None, timeout: float = 5.0) -> None:
+    """Refuse a Ray cluster address no server answers at (``ray.init`` waits minutes for
+    one, then fails): ``HOST:PORT`` or ``ray://HOST:PORT`` must accept a TCP connection
+    within ``timeout`` [s]. ``auto`` and ``local`` are left to Ray."""
+    if address is None or address in ("auto", "local"):
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    host = host.strip("[]")  # an IPv6 literal
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SpecError(
+            "address", f"must be HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}"
+        )
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise SpecError("address", f"no Ray cluster answers at {address} ({reason})") from None
+
+
 def _serial_rows(spec: SweepSpec, pending: list[RunSpec]) -> Iterator[Row]:
     for run in pending:
         yield execute_run(spec, run)
@@ -148,7 +169,11 @@ def _ray_rows(
     if not ray.is_initialized():
         quiet: dict[str, Any] = {"logging_level": "ERROR", "log_to_driver": False}
         if address is not None:
-            ray.init(address=address, **quiet)
+            try:
+                ray.init(address=address, **quiet)
+            except (ConnectionError, RuntimeError) as err:  # a server there, not Ray's
+                first = str(err).strip().splitlines()[0] if str(err).strip() else repr(err)
+                raise SpecError("address", f"Ray could not join {address}: {first}") from None
         else:
             # Ray runs its workers at nice 15 by default: a sweep's runs are the work here
             os.environ.setdefault("RAY_worker_niceness", "0")
