@@ -221,6 +221,16 @@ def test_robot_init_never_writes_over_its_urdf_or_into_a_folder(tmp_path) -> Non
     (tmp_path / "file").write_text("")
     bad = tmp_path / "file" / "x.yaml"
     assert_refused(zmpwalk("robot", "init", str(urdf), "--out", str(bad)), "is not a folder")
+    missing = tmp_path / "nowhere" / "x.yaml"
+    assert_refused(
+        zmpwalk("robot", "init", str(urdf), "--out", str(missing)), "--out: ", "does not exist"
+    )
+    assert_refused(
+        zmpwalk("robot", "init", str(urdf), "--package-dir", str(tmp_path / "nowhere")),
+        "--package-dir",
+        "does not exist",
+    )
+    assert not (tmp_path / "nowhere").exists()
     legless = tmp_path / "one.urdf"
     legless.write_text('<robot name="one"><link name="a"/></robot>')
     assert_refused(

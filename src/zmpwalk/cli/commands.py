@@ -353,7 +353,7 @@ def robot() -> None:
     "--package-dir",
     "package_dirs",
     multiple=True,
-    type=click.Path(path_type=Path),
+    type=click.Path(path_type=Path, exists=True, file_okay=False),
     help="a folder holding ROS packages, for package:// paths (repeat for several)",
 )
 def robot_init(urdf: Path, out: Path | None, package_dirs: tuple[Path, ...]) -> None:

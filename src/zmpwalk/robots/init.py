@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from zmpwalk.constants import SIDES
-from zmpwalk.exceptions import RobotDescriptionError
+from zmpwalk.exceptions import InvalidParameter, RobotDescriptionError
 from zmpwalk.footsteps.footstep import SoleShape
 from zmpwalk.robots.description import (
     SETTINGS,
@@ -511,11 +511,13 @@ def write_description(
     a file in a folder that is not one)."""
     target = Path(out)
     if target.exists() and target.resolve() == Path(urdf).resolve():
-        raise RobotDescriptionError(f"out: {target} is the URDF itself; name a .yaml file")
+        raise InvalidParameter("out", f"{target} is the URDF itself; name a .yaml file")
     if target.is_dir():
-        raise RobotDescriptionError(f"out: {target} is a folder; name a .yaml file in it")
+        raise InvalidParameter("out", f"{target} is a folder; name a .yaml file in it")
+    if not target.parent.exists():
+        raise InvalidParameter("out", f"{target.parent} does not exist")
     if not target.parent.is_dir():
-        raise RobotDescriptionError(f"out: {target.parent} is not a folder")
+        raise InvalidParameter("out", f"{target.parent} is not a folder")
     result = init_description(urdf, package_dirs, target)
     target.write_text(result.text, encoding="utf-8")
     if result.description is not None:
