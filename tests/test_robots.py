@@ -90,6 +90,19 @@ def test_missing_joint_lists_existing_joints(tmp_path) -> None:
         RobotModel(load_description(path))
 
 
+def test_both_soles_on_one_frame_are_refused(tmp_path) -> None:
+    import yaml
+
+    data = yaml.safe_load(BUNDLED.read_text())
+    soles = data["soles"]
+    soles["right"] = dict(soles["right"], frame=soles["left"]["frame"])
+    path = _write_description(tmp_path, soles=soles)
+    with pytest.raises(
+        RobotDescriptionError, match=r"soles.right.frame: the same frame as the left"
+    ):
+        load_description(path)
+
+
 def test_urdf_that_does_not_parse(tmp_path) -> None:
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'></robot>")

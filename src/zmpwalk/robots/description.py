@@ -243,6 +243,11 @@ def load_description(path: str | Path) -> RobotDescription:
         side: _sole(_require(soles_data, side, dict, f"{where}.soles"), side, where)
         for side in ("left", "right")
     }
+    if soles["left"].frame == soles["right"].frame:
+        raise RobotDescriptionError(
+            f"{where}.soles.right.frame: the same frame as the left sole "
+            f"({soles['left'].frame!r}); each foot needs its own"
+        )
     limbs = []
     for i, item in enumerate(_require(data, "limbs", list, where)):
         w = f"{where}.limbs[{i}]"
