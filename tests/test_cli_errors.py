@@ -20,6 +20,7 @@ from zmpwalk.results.files import read_csv
 BUNDLED_URDF = (
     Path(__file__).parents[1] / "src" / "zmpwalk" / "robots" / "bundled" / "humanoid.urdf"
 )
+EXAMPLES = Path(__file__).parents[1] / "examples"
 
 
 def zmpwalk(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -210,6 +211,25 @@ def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> No
     )
     assert wide.exit_code == 2
     assert "exceeds max_step_width 0.3 m" in wide.output
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--velocity", "0.1,0,0", "--steps", "4"], ["--steps: an online walk places"]),
+        (["--velocity", "0.1,0,0", "--controller", "mpc"], ["--controller: an online walk"]),
+        (["--velocity", "0.1,0,0", "--np", "100"], ["--np: sets --controller mpc"]),
+        (["--np", "100"], ["--np: sets --controller mpc, unused by --controller preview"]),
+        (["--controller", "qp", "--preview-time", "1"], ["--preview-time: sets --controller"]),
+        (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--turn", "10"], ["file gives the"]),
+    ],
+)
+def test_options_the_walk_would_not_use_are_refused(tmp_path, args, words) -> None:
+    """An option with no effect on the run asked for (the tracker of another --controller,
+    the step generator's with a footsteps file or an online walk) is refused, not ignored."""
+    out = tmp_path / "o"
+    assert_refused(zmpwalk("plan", *args, "--out", str(out)), *words)
+    assert not out.exists()
 
 
 def test_robot_init_never_writes_over_its_urdf_or_into_a_folder(tmp_path) -> None:

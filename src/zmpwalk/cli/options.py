@@ -121,6 +121,16 @@ class FieldOption:
         return click.option(*decls, cls=GroupedOption, **kwargs)
 
 
+def given(dest: str) -> bool:
+    """Whether option ``dest`` of the running command was set (not left at its default)."""
+    ctx = click.get_current_context(silent=True)
+    source = ctx.get_parameter_source(dest) if ctx is not None else None
+    return source is not None and source not in (
+        click.core.ParameterSource.DEFAULT,
+        click.core.ParameterSource.DEFAULT_MAP,
+    )
+
+
 def option(*decls: str, group: str, sets: tuple[str, ...] = (), **kwargs: Any) -> Any:
     """A plain grouped option; ``sets`` names the fields it sets (for error messages)."""
     for name in sets:

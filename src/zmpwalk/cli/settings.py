@@ -15,7 +15,7 @@ import click
 from zmpwalk.balance.controller import ArmMotion, ControllerConfig
 from zmpwalk.balance.foot_damping import FootDampingGains
 from zmpwalk.balance.stabilizer import StabilizerGains
-from zmpwalk.cli.options import FieldOption, Values, option
+from zmpwalk.cli.options import FieldOption, Values, given, option
 from zmpwalk.config import params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
@@ -108,7 +108,8 @@ standing_option = option(
 )  # fmt: skip
 controller_option = option(
     "--controller", group="controller", type=click.Choice(CONTROLLERS),
-    default="preview", show_default=True, help="ZMP tracker",
+    default="preview", show_default=True, sets=("controller",),
+    help="ZMP tracker of a footstep plan (an online walk: the walking QP)",
 )  # fmt: skip
 velocity_option = option(
     "--velocity", group="walk", type=str, default=None, sets=("vx", "vy", "wz"),
@@ -195,6 +196,39 @@ def walk_source(
     return OnlineWalk(schedule, length, qp, timing, **values.of(OnlineWalk, ONLINE))
 
 
+_GENERATOR = ("steps", "step_length", "turn", "sideways")
+"""the options that make the footsteps of a standard walk"""
+
+
+def refuse_ignored(
+    controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
+) -> None:
+    """Options set on the command line that this walk would not use, refused: the step
+    generator's with --footsteps or an online walk, --controller and another tracker's
+    options with an online walk, a tracker's options with another --controller."""
+    online = isinstance(source, OnlineWalk)
+    if online or footsteps is not None:
+        why = (
+            "an online walk places its own footsteps" if online
+            else "the footsteps file gives the steps"
+        )  # fmt: skip
+        for s in WALK:
+            if s.name in _GENERATOR and given(s.dest):
+                raise InvalidParameter(s.name, f"{why}: drop --{s.flag}", owner=s.cls)
+    if online and given("controller"):
+        raise InvalidParameter(
+            "controller", "an online walk tracks with the walking QP (--qp-*): drop --controller"
+        )
+    used = FixedPlanConfig if online else TRACKERS[controller]
+    names = {cls: name for name, cls in TRACKERS.items()}
+    for s in CONTROLLER:
+        if s.cls in names and s.cls is not used and given(s.dest):
+            target = "an online walk (the walking QP)" if online else f"--controller {controller}"
+            raise InvalidParameter(
+                s.name, f"sets --controller {names[s.cls]}, unused by {target}", owner=s.cls
+            )
+
+
 def _constant(text: str) -> CommandSchedule:
     parts = text.split(",")
     try:
@@ -246,10 +280,10 @@ def pushes(values: Values) -> tuple[Push, ...]:
         values["push_direction"],
     )
     n = max(len(times), len(impulses), len(directions))
-    for name, given in (("time", times), ("impulse", impulses), ("direction", directions)):
-        if len(given) != n:
+    for name, listed in (("time", times), ("impulse", impulses), ("direction", directions)):
+        if len(listed) != n:
             raise InvalidParameter(
-                name, f"give one per push: {_count(n, 'push')}, {len(given)} given", owner=Push
+                name, f"give one per push: {_count(n, 'push')}, {len(listed)} given", owner=Push
             )
     return tuple(
         Push(time=t, impulse=j, direction=d, duration=values["push_duration"])
