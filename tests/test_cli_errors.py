@@ -110,6 +110,25 @@ def test_one_push_is_one_push_not_one_pushes(tmp_path) -> None:
     assert "2 pushes, 1 given" in result.output
 
 
+def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, monkeypatch) -> None:
+    """A write that fails for want of space (ENOSPC, raised here by the summary's writer)
+    removes the staged files and the folder the run made, and names --out."""
+    import errno
+
+    import zmpwalk.results.files as files
+
+    def full(*args: object, **kwargs: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(files, "write_json", full)
+    out = tmp_path / "new" / "o"
+    result = CliRunner().invoke(app, ["plan", "--steps", "2", "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert "--out: cannot write the results in" in result.output
+    assert "No space left on device" in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "new").exists()
+
+
 def test_a_step_at_the_length_limit_plans(tmp_path) -> None:
     from zmpwalk.robots import load_description
 

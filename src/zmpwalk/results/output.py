@@ -10,6 +10,7 @@ own files of those names in another folder are never touched.
 
 from __future__ import annotations
 
+import errno
 import shutil
 import tempfile
 from collections.abc import Callable
@@ -33,6 +34,10 @@ def check_out_dir(out_dir: Path | str) -> Path:
     if path.exists() and not path.is_dir():
         raise InvalidParameter("out", f"{path} exists and is not a folder")
     return path
+
+
+_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS)
+"""write errors of the output folder's file system (full, over quota, read-only)"""
 
 
 class ResultSet:
@@ -95,3 +100,7 @@ class ResultSet:
     ) -> None:
         if exc_type is not None:
             self.discard()
+            if isinstance(exc, OSError) and exc.errno in _FULL:
+                raise InvalidParameter(
+                    "out", f"cannot write the results in {self.out_dir} ({exc.strerror or exc})"
+                ) from None
