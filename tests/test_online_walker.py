@@ -287,6 +287,82 @@ def test_standing_recovery_step_of_one_sample(single_support) -> None:
     assert first.x > 0.05
 
 
+def _sole_contains(foot: np.ndarray, sole, point: np.ndarray, tol: float = 1e-9) -> bool:
+    """Whether ``point`` (x, y) lies in the sole rectangle of a foot pose (x, y, z, yaw)."""
+    c, s = math.cos(foot[3]), math.sin(foot[3])
+    d = point - foot[:2]
+    local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+    return bool(np.all(np.abs(local) <= 0.5 * np.array([sole.length, sole.width]) + tol))
+
+
+@pytest.mark.parametrize("vy", [0.45, -0.45])
+def test_standing_sideways_push_lifts_the_unloaded_foot_at_once(vy) -> None:
+    """A sideways push (capture point vy / omega = 0.13 m out, past the loaded sole's
+    centre): the other foot lifts at the trigger, 2 cm high at most, and lands one
+    inner single support later; the plan's ZMP c - c''/omega^2 lies on the stance sole
+    (a rectangle computed here) at every tick of that swing. Then the loaded foot steps
+    out, one double plus one single support after."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    rc = RecoveryConfig()
+    w = OnlineWalker(recovery=rc)
+    for _ in range(20):
+        w.update()
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([0.0, vy])))
+    ticks = []
+    for _ in range(int(1.0 / 0.005)):
+        st = w.state
+        ticks.append(w.update())
+        w.observe(CoMState(st[0], st[1]))
+    t0 = w.triggers[0][0]
+    first, second = w.recovery_steps[:2]
+    inner, outer = ("right", "left") if vy > 0 else ("left", "right")
+    assert (first.side, second.side) == (inner, outer)
+    assert first.t_land - t0 == pytest.approx(rc.inner_single_support, abs=1e-9)
+    assert second.t_land - first.t_land == pytest.approx(
+        rc.double_support + rc.single_support, abs=1e-9
+    )
+    swing = [t for t in ticks if t0 < t.t < first.t_land - 1e-9]
+    assert swing and all(t.phase == outer for t in swing)  # single support from the start
+    for t in swing:
+        stance = t.left_foot if outer == "left" else t.right_foot
+        lifted = t.right_foot if outer == "left" else t.left_foot
+        assert _sole_contains(stance, w.sole, t.zmp), (t.t, t.zmp)
+        assert lifted[2] <= rc.inner_step_height + 1e-9
+    assert max((t.right_foot if outer == "left" else t.left_foot)[2] for t in swing) > 0.015
+
+
+def test_a_sideways_push_while_the_walk_stops_keeps_the_double_support_first() -> None:
+    """Pushed sideways again while a recovery's closing transfer runs (mode 'stopping',
+    the ZMP on its way to the feet midpoint, both feet loaded): no foot lifts at the
+    trigger; the first step lands a double plus a single support after it."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    rc = RecoveryConfig()
+    w = OnlineWalker(recovery=rc)
+    for _ in range(20):
+        w.update()
+
+    def tick() -> None:
+        st = w.state
+        w.update()
+        w.observe(CoMState(st[0], st[1]))
+
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4])))
+    while w.mode != "stopping":
+        tick()
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([0.0, -0.4])))
+    t1 = w.t
+    for _ in range(int(1.0 / 0.005)):
+        tick()
+    assert next(why for t, why in w.triggers if t >= t1 - 1e-9) == "standing"
+    first = next(s for s in w.recovery_steps if s.t_land > t1)
+    assert first.t_land - t1 == pytest.approx(rc.double_support + rc.single_support, abs=0.006)
+
+
 def test_push_to_the_swing_side_one_sample_before_touch_down_lengthens_the_swing() -> None:
     """A measured +0.4 m/s towards the swing side when the swing has one MPC sample left:
     the landing is put off to min_landing_time (0.2 s) after the trigger, so that the QP

@@ -388,7 +388,8 @@ class OnlineWalker:
         # first, towards the other; the loaded one steps out next (no crossing)
         lead: Side = "right" if lateral >= 0.0 else "left"
         self._begin_recovery("standing")
-        if abs(lateral) <= 0.5 * math.sqrt(3.0) * float(np.linalg.norm(d)):
+        sideways = abs(lateral) > 0.5 * math.sqrt(3.0) * float(np.linalg.norm(d))
+        if not sideways or self._mode != "standing":  # (stopping: the ZMP is in transfer)
             self._start_walking(lead, self._rec[0])
             return
         # heading sideways: the foot away from xi carries no weight, it lifts now and its
@@ -397,6 +398,19 @@ class OnlineWalker:
         self._end_phase()
         self._pl = self._n_inner * self._s
         self._apex = rc.inner_step_height
+        self._zmp_onto_stance()
+
+    def _zmp_onto_stance(self) -> None:
+        """Set the plan's CoM acceleration so that its ZMP c - c''/omega^2 starts on the
+        stance sole (the nearest point; the physical ZMP is there already, the pushed
+        robot loading that foot), not between the feet where the standing plan had it."""
+        st = self._stance
+        c, s = math.cos(st.yaw), math.sin(st.yaw)
+        R = np.array([[c, -s], [s, c]])
+        half = 0.5 * np.array([self.sole.length, self.sole.width]) - self.config.zmp_margin
+        zmp = self._x[0] - self._eta * self._x[2]
+        local = np.clip(R.T @ (zmp - st.position_in_world), -half, half)
+        self._x[2] = (self._x[0] - (st.position_in_world + R @ local)) / self._eta
 
     def _feedback(self) -> None:
         """At a replan: restart from the estimate when its capture point strays from the plan's."""
