@@ -241,6 +241,10 @@ def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> No
         (["--np", "100"], ["--np: sets --controller mpc, unused by --controller preview"]),
         (["--controller", "qp", "--preview-time", "1"], ["--preview-time: sets --controller"]),
         (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--turn", "10"], ["file gives the"]),
+        (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--single-support", "1"], ["file"]),
+        (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--standing", "3"], ["--standing:"]),
+        (["--velocity", "0.1,0,0", "--standing", "3"], ["--standing: an online walk"]),
+        (["--no-stop"], ["--stop: sets an online walk", "--no-stop"]),
     ],
 )
 def test_options_the_walk_would_not_use_are_refused(tmp_path, args, words) -> None:
@@ -249,6 +253,16 @@ def test_options_the_walk_would_not_use_are_refused(tmp_path, args, words) -> No
     out = tmp_path / "o"
     assert_refused(zmpwalk("plan", *args, "--out", str(out)), *words)
     assert not out.exists()
+
+
+def test_the_options_an_online_walk_uses_are_accepted(tmp_path) -> None:
+    """The walking QP's --qp-* settings, --controller qp (the same QP), the step timing and
+    width, --no-stop: an online walk uses them all."""
+    args = ["plan", "--velocity", "0.1,0,0", "--duration", "1", "--controller", "qp",
+            "--qp-horizon", "20", "--single-support", "0.6", "--step-width", "0.22",
+            "--no-stop", "--out", str(tmp_path / "o")]  # fmt: skip
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
 
 
 def test_robot_init_never_writes_over_its_urdf_or_into_a_folder(tmp_path) -> None:

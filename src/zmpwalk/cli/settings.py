@@ -16,7 +16,7 @@ from zmpwalk.balance.controller import ArmMotion, ControllerConfig
 from zmpwalk.balance.foot_damping import FootDampingGains
 from zmpwalk.balance.stabilizer import StabilizerGains
 from zmpwalk.cli.options import FieldOption, Values, given, option
-from zmpwalk.config import params
+from zmpwalk.config import default_of, params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
 from zmpwalk.footsteps.footstep import walk_duration
@@ -197,25 +197,40 @@ def walk_source(
 
 
 _GENERATOR = ("steps", "step_length", "turn", "sideways")
-"""the options that make the footsteps of a standard walk"""
+"""the options that make the footsteps of a standard walk (an online walk places its own)"""
 
 
 def refuse_ignored(
     controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
 ) -> None:
-    """Options set on the command line that this walk would not use, refused: the step
-    generator's with --footsteps or an online walk, --controller and another tracker's
-    options with an online walk, a tracker's options with another --controller."""
+    """Options set on the command line that this walk would not use, refused: with
+    --footsteps the step generator's and the timing (the file gives both), with an online
+    walk the generator's, --standing, a --controller other than qp and the preview / MPC
+    settings, without one --stop; a tracker's settings with another --controller."""
     online = isinstance(source, OnlineWalk)
-    if online or footsteps is not None:
-        why = (
-            "an online walk places its own footsteps" if online
-            else "the footsteps file gives the steps"
-        )  # fmt: skip
-        for s in WALK:
-            if s.name in _GENERATOR and given(s.dest):
-                raise InvalidParameter(s.name, f"{why}: drop --{s.flag}", owner=s.cls)
-    if online and given("controller"):
+    unused: list[tuple[FieldOption | str, str]] = []
+    if footsteps is not None:
+        why = "the footsteps file gives the steps and their timing"
+        unused = [(s, why) for s in WALK] + [("standing", why)]
+    elif online:
+        why = "an online walk places its own footsteps"
+        unused = [(s, why) for s in WALK if s.name in _GENERATOR]
+        unused.append(
+            ("standing", "an online walk starts with its first transfer, ends at its stop")
+        )
+    else:
+        unused = [(s, "sets an online walk (--velocity, --commands)") for s in ONLINE]
+    for s, why in unused:
+        if isinstance(s, str):  # a plain option: --standing
+            name, dest, flag, owner = "initial_standing", s, f"--{s}", None
+        else:
+            name, dest, owner = s.name, s.dest, s.cls
+            flag = f"--{s.flag}"
+            if isinstance(default_of(s.cls, s.name), bool):
+                flag += f" / --no-{s.flag}"
+        if given(dest):
+            raise InvalidParameter(name, f"{why}: drop {flag}", owner=owner)
+    if online and given("controller") and controller != FixedPlanConfig.name:
         raise InvalidParameter(
             "controller", "an online walk tracks with the walking QP (--qp-*): drop --controller"
         )

@@ -88,8 +88,23 @@ def run_sweep(
             "sweep: more than one worker runs on Ray, which is not installed: "
             "pip install 'ray>=2.40' (or --workers 1: one run after the other, no Ray)"
         )
-    n_workers = workers or (os.cpu_count() or 1)
-    out = Path(out_dir)
+    # a cluster is joined before any file is written (a local Ray starts only if runs remain)
+    joined = not serial and address is not None and _start_ray(workers, address)
+    try:
+        return _run(spec, runs, Path(out_dir), workers, address, figures, progress)
+    finally:
+        if joined:
+            import ray
+
+            ray.shutdown()
+
+
+def _run(
+    spec: SweepSpec, runs: list[RunSpec], out: Path, workers: int | None, address: str | None,
+    figures: bool, progress: bool,
+) -> SweepResult:  # fmt: skip
+    """The runs not in ``out``'s results yet, appended as they finish; the summary."""
+    serial = workers == 1 and address is None
     with ResultsFile(out, spec) as results:
         done = results.open()
         pending = [r for r in runs if r.index not in done]
@@ -123,7 +138,7 @@ def run_sweep(
         rows=[rows[i] for i in sorted(rows)],
         elapsed=elapsed,
         engine="serial" if serial else "ray",
-        workers=1 if serial else n_workers,
+        workers=1 if serial else workers or (os.cpu_count() or 1),
     )
     from zmpwalk.sweep.report import plot_sweep, sweep_summary
 
@@ -138,10 +153,16 @@ def run_sweep(
 def check_address(address: str | None, timeout: float = 5.0) -> None:
     """Refuse a Ray cluster address no server answers at (``ray.init`` waits minutes for
     one, then fails): ``HOST:PORT`` or ``ray://HOST:PORT`` must accept a TCP connection
-    within ``timeout`` [s]. ``auto`` and ``local`` are left to Ray."""
+    within ``timeout`` [s] per resolved address (name resolution takes the resolver's
+    own time). ``auto`` and ``local`` are left to Ray."""
     if address is None or address in ("auto", "local"):
         return
-    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    scheme, has_scheme, rest = address.partition("://")
+    if has_scheme and scheme != "ray":
+        raise SpecError(
+            "address", f"must be HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}"
+        )
+    host, sep, port = (rest if has_scheme else address).rpartition(":")
     host = host.strip("[]")  # an IPv6 literal
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise SpecError(
@@ -159,26 +180,34 @@ def _serial_rows(spec: SweepSpec, pending: list[RunSpec]) -> Iterator[Row]:
         yield execute_run(spec, run)
 
 
+def _start_ray(workers: int | None, address: str | None) -> bool:
+    """Join the cluster at ``address``, or start a local Ray of ``workers`` CPUs; False
+    when Ray was initialised already (the caller's, left running)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    quiet: dict[str, Any] = {"logging_level": "ERROR", "log_to_driver": False}
+    if address is not None:
+        try:
+            ray.init(address=address, **quiet)
+        except (ConnectionError, RuntimeError) as err:  # a server there, not Ray's
+            first = str(err).strip().splitlines()[0] if str(err).strip() else repr(err)
+            raise SpecError("address", f"Ray could not join {address}: {first}") from None
+    else:
+        # Ray runs its workers at nice 15 by default: a sweep's runs are the work here
+        os.environ.setdefault("RAY_worker_niceness", "0")
+        ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
+    return True
+
+
 def _ray_rows(
     spec: SweepSpec, pending: list[RunSpec], workers: int | None, address: str | None
 ) -> Iterator[Row]:
     """The rows of ``pending`` as their Ray tasks finish (in any order)."""
     import ray
 
-    started = False
-    if not ray.is_initialized():
-        quiet: dict[str, Any] = {"logging_level": "ERROR", "log_to_driver": False}
-        if address is not None:
-            try:
-                ray.init(address=address, **quiet)
-            except (ConnectionError, RuntimeError) as err:  # a server there, not Ray's
-                first = str(err).strip().splitlines()[0] if str(err).strip() else repr(err)
-                raise SpecError("address", f"Ray could not join {address}: {first}") from None
-        else:
-            # Ray runs its workers at nice 15 by default: a sweep's runs are the work here
-            os.environ.setdefault("RAY_worker_niceness", "0")
-            ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, **quiet)
-        started = True
+    started = _start_ray(workers, address)
     inflight: dict[Any, RunSpec] = {}
     try:
         cpus = int(ray.cluster_resources().get("CPU", 1))
