@@ -404,3 +404,17 @@ def test_sweep_out_naming_a_file_is_refused(tmp_path) -> None:
     spec = Path(__file__).parents[1] / "examples" / "sweep.yaml"
     assert_refused(zmpwalk("sweep", str(spec), "--out", str(target)), "--out", "not a folder")
     assert target.read_text() == "mine"
+
+
+def test_a_server_host_that_is_not_this_machines_is_refused(tmp_path) -> None:
+    """--host must resolve to an address a socket here binds to (another machine's
+    address made the viewer hang)."""
+    for host, words in (
+        ("203.0.113.7", "is not an address of this machine"),  # TEST-NET-3, never local
+        ("nothost.invalid", "does not resolve"),
+    ):
+        for command in ("view", "drive"):
+            args = [command, str(tmp_path), "--host", host] if command == "view" else [
+                command, "--host", host, "--no-browser"
+            ]  # fmt: skip
+            assert_refused(zmpwalk(*args), "'--host'", words)

@@ -272,14 +272,23 @@ def report(run_dir: Path) -> None:
 
 
 def _host(ctx: click.Context, param: click.Parameter, value: str) -> str:
-    """The address to serve on, refused unless it resolves (else the server hangs)."""
+    """The address to serve on, refused unless it resolves to an address of this machine
+    (a socket binds to it): else the server hangs."""
     import socket
 
     try:
-        socket.getaddrinfo(value, None)
+        found = socket.getaddrinfo(value, None, type=socket.SOCK_STREAM)
     except (socket.gaierror, UnicodeError):
         raise click.BadParameter(f"{value!r} does not resolve to an address") from None
-    return value
+    reason = ""
+    for family, kind, _, _, address in found:
+        try:
+            with socket.socket(family, kind) as probe:
+                probe.bind((address[0], 0, *address[2:]))
+            return value
+        except OSError as err:
+            reason = err.strerror or str(err)
+    raise click.BadParameter(f"{value!r} is not an address of this machine ({reason})")
 
 
 def server_options(command: Any) -> Any:
