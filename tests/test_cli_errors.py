@@ -418,3 +418,16 @@ def test_a_server_host_that_is_not_this_machines_is_refused(tmp_path) -> None:
                 command, "--host", host, "--no-browser"
             ]  # fmt: skip
             assert_refused(zmpwalk(*args), "'--host'", words)
+
+
+def test_gains_the_run_would_not_use_are_refused(tmp_path) -> None:
+    """The arm motion's settings without --dance (drive has none), the stabilizer's with
+    --no-stabilizer."""
+    out = str(tmp_path / "o")
+    for args, words in (
+        (["stand", "--dance-amplitude", "0.1", "--out", out], ("add --dance",)),
+        (["drive", "--dance-frequency", "1", "--no-browser"], ("moves no arms",)),
+        (["walk", "--no-stabilizer", "--k-c", "6", "--out", out], ("--k-c", "--no-stabilizer")),
+    ):
+        assert_refused(zmpwalk(*args), *words)
+    assert not (tmp_path / "o").exists()

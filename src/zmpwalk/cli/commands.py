@@ -424,7 +424,7 @@ def drive(
     values.setdefault("push_duration", 0.1)
     values.setdefault("multibody_correction", False)
     cfg = cli_settings.pattern_config(values, "preview", desc)
-    settings = cli_settings.run_settings(values, cfg, desc, False, False, ft_noise)
+    settings = cli_settings.run_settings(values, cfg, desc, None, False, ft_noise)
     try:
         from zmpwalk.viewer.live import Drive, LiveRun, drive_in_mujoco
     except ImportError as err:

@@ -323,15 +323,37 @@ def _count(n: int, word: str) -> str:
     return f"{n} {word}" + ("" if n == 1 else "es" if word.endswith("sh") else "s")
 
 
+def _refuse_unused_gains(values: Values, dance: bool | None) -> None:
+    """The arm motion's settings without --dance (``dance`` None: a command without arm
+    motion), the stabilizer's and the foot damping's with --no-stabilizer: set on the
+    command line, refused."""
+    for s in STABILIZER:
+        if not given(s.dest):
+            continue
+        if s.cls is ArmMotion and not dance:
+            why = (
+                "add --dance"
+                if dance is not None
+                else f"this command moves no arms: drop --{s.flag}"
+            )
+            raise InvalidParameter(s.name, f"sets the arm motion: {why}", owner=s.cls)
+        if s.cls in (StabilizerGains, FootDampingGains) and values["stabilizer"] is False:
+            raise InvalidParameter(
+                s.name, "sets the stabilizer, off with --no-stabilizer", owner=s.cls
+            )
+
+
 def run_settings(
     values: Values,
     pattern: PatternConfig,
     robot: RobotDescription,
-    dance: bool,
+    dance: bool | None,
     multibody: bool = False,
     ft_noise: str | None = None,
 ) -> RunSettings:
-    """The settings of a walk or stand (servo gains: the robot's by default)."""
+    """The settings of a walk or stand (servo gains: the robot's by default); ``dance``:
+    --dance, None for a command without arm motion."""
+    _refuse_unused_gains(values, dance)
     controller = ControllerConfig(
         stabilizer=values["stabilizer"],
         gains=StabilizerGains(**values.of(StabilizerGains, STABILIZER)),
