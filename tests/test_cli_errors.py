@@ -245,6 +245,15 @@ def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> No
         (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--standing", "3"], ["--standing:"]),
         (["--velocity", "0.1,0,0", "--standing", "3"], ["--standing: an online walk"]),
         (["--no-stop"], ["--stop: sets an online walk", "--no-stop"]),
+        (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--no-stop"], ["--stop: sets an"]),
+        (
+            ["--robot", "bundled", "--velocity", "0.1,0,0", "--multibody-correction"],
+            ["--multibody-correction: corrects the pattern of a linear tracker"],
+        ),
+        (
+            ["--robot", "bundled", "--controller", "qp", "--multibody-correction"],
+            ["--multibody-correction: corrects"],
+        ),
     ],
 )
 def test_options_the_walk_would_not_use_are_refused(tmp_path, args, words) -> None:
@@ -428,6 +437,7 @@ def test_gains_the_run_would_not_use_are_refused(tmp_path) -> None:
         (["stand", "--dance-amplitude", "0.1", "--out", out], ("add --dance",)),
         (["drive", "--dance-frequency", "1", "--no-browser"], ("moves no arms",)),
         (["walk", "--no-stabilizer", "--k-c", "6", "--out", out], ("--k-c", "--no-stabilizer")),
+        (["stand", "--no-stabilizer", "--delay-gain-scaling", "--out", out], ("--delay-gain",)),
     ):
         assert_refused(zmpwalk(*args), *words)
     assert not (tmp_path / "o").exists()

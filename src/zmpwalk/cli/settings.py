@@ -201,7 +201,7 @@ _GENERATOR = ("steps", "step_length", "turn", "sideways")
 
 
 def refuse_ignored(
-    controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
+    values: Values, controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
 ) -> None:
     """Options set on the command line that this walk would not use, refused: with
     --footsteps the step generator's and the timing (the file gives both), with an online
@@ -210,8 +210,9 @@ def refuse_ignored(
     online = isinstance(source, OnlineWalk)
     unused: list[tuple[FieldOption | str, str]] = []
     if footsteps is not None:
-        why = "the footsteps file gives the steps and their timing"
+        why = "the footsteps file gives the steps and their timing (its own, or the defaults)"
         unused = [(s, why) for s in WALK] + [("standing", why)]
+        unused += [(s, "sets an online walk (--velocity, --commands)") for s in ONLINE]
     elif online:
         why = "an online walk places its own footsteps"
         unused = [(s, why) for s in WALK if s.name in _GENERATOR]
@@ -232,7 +233,16 @@ def refuse_ignored(
             raise InvalidParameter(name, f"{why}: drop {flag}", owner=owner)
     if online and given("controller") and controller != FixedPlanConfig.name:
         raise InvalidParameter(
-            "controller", "an online walk tracks with the walking QP (--qp-*): drop --controller"
+            "controller",
+            "an online walk tracks with the walking QP (--qp-*): drop --controller "
+            "(or --controller qp)",
+        )
+    if values.get("multibody_correction") and (online or controller == FixedPlanConfig.name):
+        raise InvalidParameter(
+            "multibody_correction",
+            "corrects the pattern of a linear tracker (--controller preview or mpc), "
+            "not the walking QP's",
+            owner=RunSettings,
         )
     used = FixedPlanConfig if online else TRACKERS[controller]
     names = {cls: name for name, cls in TRACKERS.items()}
@@ -337,10 +347,18 @@ def _refuse_unused_gains(values: Values, dance: bool | None) -> None:
                 else f"this command moves no arms: drop --{s.flag}"
             )
             raise InvalidParameter(s.name, f"sets the arm motion: {why}", owner=s.cls)
-        if s.cls in (StabilizerGains, FootDampingGains) and values["stabilizer"] is False:
+        if s.cls in (StabilizerGains, FootDampingGains) and values.get("stabilizer") is False:
             raise InvalidParameter(
-                s.name, "sets the stabilizer, off with --no-stabilizer", owner=s.cls
+                s.name,
+                "sets the stabilizer, off with --no-stabilizer: drop one of the two",
+                owner=s.cls,
             )
+    if given("delay_gain_scaling") and values.get("stabilizer") is False:
+        raise InvalidParameter(
+            "delay_gain_scaling",
+            "scales the stabilizer's k_p, off with --no-stabilizer: drop one of the two",
+            owner=ControllerConfig,
+        )
 
 
 def run_settings(
