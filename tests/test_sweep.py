@@ -226,6 +226,11 @@ BAD = [
     ({"runs": 0}, "runs", "must be in [1,"),
     ({"repeat": 2}, "repeat", "unknown key"),
     ({"vary": {"robot": {"values": ["bundled"]}}}, "vary.robot", "one per sweep"),
+    (
+        {"run": "walk", "options": {"steps": 2, "controller": "qp", "multibody_correction": True}},
+        "options.multibody_correction",
+        "linear tracker",
+    ),
 ]
 
 

@@ -31,6 +31,8 @@ from zmpwalk.pipeline import RunSettings
 from zmpwalk.robots.description import RobotDescription
 from zmpwalk.simulation.log import check_pushes
 from zmpwalk.simulation.sensors import SensorConfig
+from zmpwalk.tracking.mpc import MpcConfig
+from zmpwalk.tracking.preview import PreviewConfig
 
 RUNS = ("walk", "stand")
 """the kinds of run a sweep repeats"""
@@ -258,6 +260,12 @@ def build_run(
             )
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
+    if multibody and not isinstance(cfg.tracker, PreviewConfig | MpcConfig):
+        raise InvalidParameter(
+            "multibody_correction",
+            "corrects the pattern of a linear tracker (controller preview or mpc), "
+            "not the walking QP's",
+        )
     settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody)
     sensor_config = settings.sensors.replace(**sensors, seed=sensor_seed)
     sensor_config.delay_ticks(cfg.dt)
