@@ -93,6 +93,23 @@ def _samples(source: Source, dt: float) -> int:
     return source.n_samples(dt) if isinstance(source, OnlineWalk) else n_samples(source, dt)
 
 
+def check_correction(multibody_correction: bool, source: Source, config: PatternConfig) -> None:
+    """Refuse the multibody correction of a pattern the walking QP makes (an online walk,
+    the ``qp`` controller): its second preview stage corrects a linear tracker's."""
+    from zmpwalk.exceptions import InvalidParameter
+    from zmpwalk.online.config import FixedPlanConfig
+
+    if multibody_correction and (
+        isinstance(source, OnlineWalk) or isinstance(config.tracker, FixedPlanConfig)
+    ):
+        raise InvalidParameter(
+            "multibody_correction",
+            "corrects the pattern of a linear tracker (controller preview or mpc), "
+            "not the walking QP's",
+            owner=RunSettings,
+        )
+
+
 def plan_run(
     source: Source,
     config: PatternConfig,
@@ -108,6 +125,7 @@ def plan_run(
             "multibody_correction",
             "needs a robot: the multibody ZMP is that of its resolved joints",
         )
+    check_correction(multibody_correction, source, config)
     dt = config.dt
     if robot is not None:
         check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, False))

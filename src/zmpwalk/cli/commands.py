@@ -60,7 +60,7 @@ def plan(
     source = cli_settings.walk_source(
         values, footsteps, standing, velocity, commands, duration, desc
     )
-    cli_settings.refuse_ignored(values, controller, source, footsteps)
+    cli_settings.refuse_ignored(controller, source, footsteps)
     cfg = cli_settings.pattern_config(values, controller, desc)
     with ResultSet(out_dir) as results, stage_progress() as progress:
         planned = plan_run(source, cfg, robot, values["multibody_correction"], progress.stage)
@@ -150,7 +150,7 @@ def walk(
     source = cli_settings.walk_source(
         values, footsteps, standing, velocity, commands, duration, desc
     )
-    cli_settings.refuse_ignored(values, controller, source, footsteps)
+    cli_settings.refuse_ignored(controller, source, footsteps)
     cfg = cli_settings.pattern_config(values, controller, desc)
     multibody = values["multibody_correction"]
     run_settings = cli_settings.run_settings(values, cfg, desc, dance, multibody, ft_noise)

@@ -201,7 +201,7 @@ _GENERATOR = ("steps", "step_length", "turn", "sideways")
 
 
 def refuse_ignored(
-    values: Values, controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
+    controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
 ) -> None:
     """Options set on the command line that this walk would not use, refused: with
     --footsteps the step generator's and the timing (the file gives both), with an online
@@ -236,13 +236,6 @@ def refuse_ignored(
             "controller",
             "an online walk tracks with the walking QP (--qp-*): drop --controller "
             "(or --controller qp)",
-        )
-    if values.get("multibody_correction") and (online or controller == FixedPlanConfig.name):
-        raise InvalidParameter(
-            "multibody_correction",
-            "corrects the pattern of a linear tracker (--controller preview or mpc), "
-            "not the walking QP's",
-            owner=RunSettings,
         )
     used = FixedPlanConfig if online else TRACKERS[controller]
     names = {cls: name for name, cls in TRACKERS.items()}

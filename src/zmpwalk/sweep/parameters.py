@@ -27,12 +27,10 @@ from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, SoleShape, StepLimits
 from zmpwalk.footsteps import standing as standing_plan
 from zmpwalk.pattern import CONTROLLERS
-from zmpwalk.pipeline import RunSettings
+from zmpwalk.pipeline import RunSettings, check_correction
 from zmpwalk.robots.description import RobotDescription
 from zmpwalk.simulation.log import check_pushes
 from zmpwalk.simulation.sensors import SensorConfig
-from zmpwalk.tracking.mpc import MpcConfig
-from zmpwalk.tracking.preview import PreviewConfig
 
 RUNS = ("walk", "stand")
 """the kinds of run a sweep repeats"""
@@ -260,12 +258,7 @@ def build_run(
             )
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
-    if multibody and not isinstance(cfg.tracker, PreviewConfig | MpcConfig):
-        raise InvalidParameter(
-            "multibody_correction",
-            "corrects the pattern of a linear tracker (controller preview or mpc), "
-            "not the walking QP's",
-        )
+    check_correction(multibody, plan, cfg)
     settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody)
     sensor_config = settings.sensors.replace(**sensors, seed=sensor_seed)
     sensor_config.delay_ticks(cfg.dt)

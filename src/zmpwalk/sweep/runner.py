@@ -91,7 +91,7 @@ def run_sweep(
     # a cluster is joined before any file is written (a local Ray starts only if runs remain)
     joined = not serial and address is not None and _start_ray(workers, address)
     try:
-        return _run(spec, runs, Path(out_dir), workers, address, figures, progress)
+        return _run(spec, runs, Path(out_dir), workers, address, serial, figures, progress)
     finally:
         if joined:
             import ray
@@ -101,10 +101,9 @@ def run_sweep(
 
 def _run(
     spec: SweepSpec, runs: list[RunSpec], out: Path, workers: int | None, address: str | None,
-    figures: bool, progress: bool,
+    serial: bool, figures: bool, progress: bool,
 ) -> SweepResult:  # fmt: skip
     """The runs not in ``out``'s results yet, appended as they finish; the summary."""
-    serial = workers == 1 and address is None
     with ResultsFile(out, spec) as results:
         done = results.open()
         pending = [r for r in runs if r.index not in done]
