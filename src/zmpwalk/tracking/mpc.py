@@ -23,7 +23,7 @@ after the horizon (the ``q_Np e(k+N_p)^2`` term is already in E'QE).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
@@ -73,10 +73,12 @@ class MpcConfig(Config):
     terminal_cost: bool = param(False, "MPC: add the DARE cost-to-go at the horizon end")
 
     def check(self) -> None:
-        if self.Nc > self.Np:
-            raise InvalidParameter("Nc", f"must be <= Np = {self.Np}, got {self.Nc}")
-        if self.Nl > self.Np:
-            raise InvalidParameter("Nl", f"must be <= Np = {self.Np}, got {self.Nl}")
+        for name in ("Nc", "Nl"):
+            value = getattr(self, name)
+            if value > self.Np:
+                # the default exceeds a shorter Np: say so, the user did not give it
+                hint = " (the default: lower it too)" if value == _DEFAULTS[name] else ""
+                raise InvalidParameter(name, f"must be <= Np = {self.Np}, got {value}{hint}")
         if self.q is not None:
             q = np.asarray(self.q, dtype=float)
             if q.shape != (self.Np,):
@@ -94,6 +96,9 @@ class MpcConfig(Config):
     def build(self, cart: CartTable, dt: float) -> ZmpMpc:
         """The MPC of ``cart`` sampled at ``dt`` [s] (raises :class:`UnstableDesign`)."""
         return ZmpMpc(self, cart, dt)
+
+
+_DEFAULTS = {f.name: f.default for f in fields(MpcConfig)}
 
 
 @dataclass(frozen=True)
