@@ -42,6 +42,13 @@ def capture_bound(mass: float, omega: float, xi0: float, p: float, reach: float,
     return mass * omega * (p + (reach - p) * math.exp(-omega * T) - xi0)
 
 
+def capture_time(mass: float, omega: float, xi0: float, p: float, reach: float, J: float) -> float:
+    """Latest landing [s] after the push of a step that captures ``J`` [N s]: the inverse
+    of :func:`capture_bound` in T (NaN when no step within ``reach`` can)."""
+    r = (J / (mass * omega) + xi0 - p) / (reach - p)
+    return -math.log(r) / omega if 0.0 < r <= 1.0 else math.nan
+
+
 def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: float) -> None:
     """Sideways pushes towards the loaded foot: the capture bound of the recovery timing."""
     w, m = sole.width, robot.mass
@@ -53,6 +60,8 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
     T = rec.inner_single_support + rec.double_support + rec.single_support
     J = capture_bound(m, omega, 0.0, p, reach, T)
     print(f"standing y: two steps in {T:.2f} s, outer edge {reach:.3f} m: bound {J:.1f} N s")
+    t40 = capture_time(m, omega, 0.0, p, reach, 40.0)
+    print(f"  40 N s needs the outward step within {t40:.2f} s of the push")
     T2 = 2 * (rec.double_support + rec.single_support)
     J2 = capture_bound(m, omega, 0.0, p, reach, T2)
     print(
@@ -92,6 +101,9 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
             J = capture_bound(m, omega, xi0, edge, reach_w, T)
             print(f"walking {name}: outward step {T:.2f} s after the push ({label}): "
                   f"bound {J:.1f} N s")  # fmt: skip
+        # the issue's walking figure: how soon the outward step must land to catch it
+        t25 = capture_time(m, omega, xi0, edge, reach_w, 25.0)
+        print(f"walking {name}: 25 N s needs the outward step within {t25:.2f} s of the push")
 
 
 def main() -> None:
