@@ -197,6 +197,23 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
             assert sign * second.y > half + 0.2  # stepped out
 
 
+@pytest.mark.parametrize(("direction", "J"), [("x", 32.0), ("-x", 32.0), ("y", 40.0), ("-y", 40.0)])
+def test_standing_survives_the_pushes_of_the_disturbance_figures(bundled, mj, direction, J):
+    """Standing, 32 N s along x and -x and 40 N s along y and -y (1.7x and 1.4x what the
+    ankle alone survives): recovery steps catch them and the robot comes back to rest
+    (at 32 N s along -x after about 15 steps).
+    Along y that is within 1 % of the two-step capture bound (previous test); the
+    stretched leg's sole lifting in double support (ControllerConfig.reach_knee) keeps
+    the landing from throwing the robot off the ground."""
+    src = live(bundled, 0.0, 7.0)
+    log = simulate_source(src, bundled, pushes=(Push(1.0, J, direction),), mj=mj)
+    assert not log.fell
+    assert len(src.walker.recovery_steps) >= 2
+    assert src.walker.mode == "standing"  # the steps ended beside each other
+    speed = np.linalg.norm(log.com_vel_true[-20:], axis=1)
+    assert speed.max() < 0.1  # back at rest
+
+
 def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):
     J = 0.15 * bundled.mass
     omega = math.sqrt(9.81 / bundled.description.com_height)

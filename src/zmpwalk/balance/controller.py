@@ -25,6 +25,7 @@ from zmpwalk.balance.targets import Anchor, CoMFeedback, PatternTargets, TargetS
 from zmpwalk.config import Config, param
 from zmpwalk.constants import SIDES
 from zmpwalk.kinematics.joint_trajectory import initial_configuration
+from zmpwalk.kinematics.reach import LegReach
 from zmpwalk.kinematics.whole_body import (
     HandTarget,
     KinematicResolver,
@@ -107,6 +108,11 @@ class ControllerConfig(Config):
         0.03, "time constant of the land-flat mapping's onset after lift-off and fade after "
         "touch-down", "s", gt=0.0,
         cli=False,
+    )  # fmt: skip
+    reach_knee: float = param(
+        0.65, "double support: a sole that its leg reaches only with the knee bent less than "
+        "this share of its bend at the start is lifted to where the leg reaches it, instead "
+        "of the leg's extension pushing the robot up (0: off)", "", ge=0.0, lt=1.0, cli=False,
     )  # fmt: skip
     zmp_filter: float = param(
         0.02, "time constant of the first-order low-pass on the measured ZMP (0: none)", "s",
@@ -196,6 +202,8 @@ class BalanceController:
         # the tick's switches, read once here
         self._stabilizer = self.config.stabilizer
         self._damping = self.config.stabilizer and self.config.foot_damping.enabled
+        share = self.config.reach_knee
+        self.reach = LegReach(robot, share, self.q_ref) if share > 0 else None
 
     def _gains(self) -> StabilizerGains:
         """The configured gains; with a measurement delay, ``delay_gain_scaling`` and the CoM
@@ -311,6 +319,8 @@ class BalanceController:
                 ref_j.zmp_ref, zmp.cop, zmp.normal_force, est.sole_rotations,
             )  # fmt: skip
             soles = self.foot_damping.tilt_soles(soles)
+        if self.reach is not None and ref.phase not in SIDES:
+            soles = self.reach.lift_stretched(self.q_ref, soles)
         if self.config.land_flat:
             soles = self._land_flat(soles, nxt.soles, str(ref_j.phase), est.sole_rotations, zmp.cop)
         if stabilize and self.zmp_filtered is not None:
