@@ -363,14 +363,16 @@ def test_a_sideways_push_while_the_walk_stops_keeps_the_double_support_first() -
     assert first.t_land - t1 == pytest.approx(rc.double_support + rc.single_support, abs=0.006)
 
 
-def test_push_to_the_swing_side_one_sample_before_touch_down_lengthens_the_swing() -> None:
+@pytest.mark.parametrize("rise", [1.0, 0.5])
+def test_push_to_the_swing_side_one_sample_before_touch_down_lengthens_the_swing(rise) -> None:
     """A measured +0.4 m/s towards the swing side when the swing has one MPC sample left:
     the landing is put off to min_landing_time (0.2 s) after the trigger, so that the QP
-    can still move it out; the swing height rises again and touches down at rest (its
-    velocity the finite difference of its height throughout)."""
+    can still move it out; the swing height rises again by ``lengthened_rise`` x the step
+    height (the lift profile's peak, at mid-time, over a quintic to the ground) and
+    touches down at rest (its velocity the finite difference of its height throughout)."""
     from zmpwalk.online.config import RecoveryConfig
 
-    w = OnlineWalker(recovery=RecoveryConfig())
+    w = OnlineWalker(recovery=RecoveryConfig(lengthened_rise=rise))
     w.set_command(0.2, 0.0, 0.0)
     for _ in range(int(3.0 / 0.005)):
         w.update()
@@ -394,6 +396,10 @@ def test_push_to_the_swing_side_one_sample_before_touch_down_lengthens_the_swing
     z = np.array([getattr(t, f"{swing}_foot")[2] for t in ticks])
     vz = np.array([getattr(t, f"{swing}_foot_vel")[2] for t in ticks])
     assert z[:-1].min() > 0.0  # clear of the ground until touch-down
-    assert z.max() > 0.4 * w.config.step_height  # lifted again to move out
+    assert z.max() > 0.9 * rise * w.config.step_height  # lifted again to move out
+    assert z.max() < (rise + 1.0) * w.config.step_height
     assert z[-2] < 1e-3 and abs(vz[-2]) < 0.05  # the tick before touch-down: nearly at rest
-    np.testing.assert_allclose(np.diff(z), 0.5 * (vz[1:] + vz[:-1]) * 0.005, atol=2e-5)
+    # trapezoidal rule: its error dt^3 z''' / 12 grows with the rise's amplitude
+    np.testing.assert_allclose(
+        np.diff(z), 0.5 * (vz[1:] + vz[:-1]) * 0.005, atol=1e-5 + 4e-5 * rise
+    )

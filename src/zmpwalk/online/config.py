@@ -162,6 +162,11 @@ class RecoveryConfig(Config):
     inner_step_height: float = param(
         0.02, "standing: swing apex of that first sideways step in", "m", ge=0.0, cli=False
     )
+    lengthened_rise: float = param(
+        1.0, "walking: a swing that a recovery lengthens rises by this share of the step "
+        "height (at mid-time) on its way to touch-down, to clear the ground as it moves out",
+        "", ge=0.0, le=2.0, cli=False,
+    )  # fmt: skip
     quick_outward: bool = param(
         True, "walking: meet a push out past the stance foot with quick steps (the "
         "standing recovery's timing; off: walking_single_support)", cli=False,

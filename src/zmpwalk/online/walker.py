@@ -469,15 +469,16 @@ class OnlineWalker:
 
     def _retime_lift(self, rise: bool = False) -> None:
         """The swing height from its state now to touch-down (0, at rest) at the new landing;
-        ``rise``: lifted by half the step height at mid-time (a lengthened swing, which may
-        be near the ground now and must clear it while it moves out)."""
+        ``rise``: lifted by ``lengthened_rise`` x the step height at mid-time (a lengthened
+        swing, which may be near the ground now and must clear it while it moves out)."""
         dt = self.config.dt
         z, vz = float(self._swing_pose[2]), float(self._swing_vel[2])
         assert self._pl is not None
         D = (self._pl - self._pk) * dt
         self._z_coef = _quintic(np.array([z]), np.array([vz]), np.zeros(1), np.zeros(1), D)
         self._z_t0 = self._pk
-        self._z_rise = 0.5 * self.config.step_height if rise else 0.0
+        share = self.recovery.lengthened_rise if self.recovery is not None else 0.0
+        self._z_rise = share * self.config.step_height if rise else 0.0
 
     # ------------------------------------------------------------------- tick
     def update(self, measured: CoMState | None = None) -> WalkerTick:
