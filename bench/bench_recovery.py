@@ -44,7 +44,8 @@ def capture_bound(mass: float, omega: float, xi0: float, p: float, reach: float,
 
 def capture_time(mass: float, omega: float, xi0: float, p: float, reach: float, J: float) -> float:
     """Latest landing [s] after the push of a step that captures ``J`` [N s]: the inverse
-    of :func:`capture_bound` in T (NaN when no step within ``reach`` can)."""
+    of :func:`capture_bound` in T (NaN when the ankle alone holds it, or when no step
+    within ``reach`` can)."""
     r = (J / (mass * omega) + xi0 - p) / (reach - p)
     return -math.log(r) / omega if 0.0 < r <= 1.0 else math.nan
 
@@ -101,7 +102,7 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
             J = capture_bound(m, omega, xi0, edge, reach_w, T)
             print(f"walking {name}: outward step {T:.2f} s after the push ({label}): "
                   f"bound {J:.1f} N s")  # fmt: skip
-        # the issue's walking figure: how soon the outward step must land to catch it
+        # how soon the outward step must land to catch 25 N s
         t25 = capture_time(m, omega, xi0, edge, reach_w, 25.0)
         print(f"walking {name}: 25 N s needs the outward step within {t25:.2f} s of the push")
 

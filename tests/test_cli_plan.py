@@ -102,7 +102,7 @@ def test_plan_from_file_and_mpc(tmp_path) -> None:
         (["--step-length", "0.9"], "max_step_length"),
         (["--footsteps", "/no/such/file.yaml"], "footsteps file"),
         (["--controller", "mpc", "--nc", "400"], "--nc: must be <= Np"),
-        (["--controller", "mpc", "--np", "300"], "--nc: must be <= Np = 300, got 320 (the default"),
+        (["--controller", "mpc", "--np", "300"], "--nc: must be <= Np = 300, got 320 (its default"),
         (["--controller", "mpc", "--np", "300", "--nc", "300"], "--nl: must be <= Np = 300"),
         (["--controller", "mpc", "--rw", "0"], "rw"),
         (["--controller", "mpc", "--rw", "1e-6"], "spectral radius"),

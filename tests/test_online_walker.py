@@ -397,7 +397,7 @@ def test_push_to_the_swing_side_one_sample_before_touch_down_lengthens_the_swing
     vz = np.array([getattr(t, f"{swing}_foot_vel")[2] for t in ticks])
     assert z[:-1].min() > 0.0  # clear of the ground until touch-down
     assert z.max() > 0.9 * rise * w.config.step_height  # lifted again to move out
-    assert z.max() < (rise + 1.0) * w.config.step_height
+    assert z.max() < (rise + 0.5) * w.config.step_height
     assert z[-2] < 1e-3 and abs(vz[-2]) < 0.05  # the tick before touch-down: nearly at rest
     # trapezoidal rule: its error dt^3 z''' / 12 grows with the rise's amplitude
     np.testing.assert_allclose(

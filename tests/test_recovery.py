@@ -198,9 +198,10 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
 
 
 @pytest.mark.parametrize(("direction", "J"), [("x", 32.0), ("-x", 32.0), ("y", 40.0), ("-y", 40.0)])
-def test_standing_survives_the_pushes_of_the_disturbance_figures(bundled, mj, direction, J):
-    """Standing, 32 N s along x and -x and 40 N s along y and -y (1.7x and 1.4x what the
-    ankle alone survives): recovery steps catch them and the robot comes back to rest
+def test_standing_survives_32_n_s_along_x_and_40_along_y(bundled, mj, direction, J):
+    """Standing, 32 N s along x and -x and 40 N s along y and -y (1.4x and 1.2x the
+    23 / 33 N s the ankle alone survives): recovery steps catch them and the robot comes
+    back to rest
     (at 32 N s along -x after about 15 steps).
     Along y that is within 1 % of the two-step capture bound (previous test); the
     stretched leg's sole lifting in double support (ControllerConfig.reach_knee) keeps

@@ -320,7 +320,9 @@ class BalanceController:
             )  # fmt: skip
             soles = self.foot_damping.tilt_soles(soles)
         if self.reach is not None and ref.phase not in SIDES:
-            soles = self.reach.lift_stretched(self.q_ref, soles)
+            lifts = self.reach.lifts(self.q_ref, soles)
+            if lifts.any():  # (the lift ends with the double support: swings start on prints)
+                soles = LegReach.raised(soles, lifts)
         if self.config.land_flat:
             soles = self._land_flat(soles, nxt.soles, str(ref_j.phase), est.sole_rotations, zmp.cop)
         if stabilize and self.zmp_filtered is not None:

@@ -477,8 +477,8 @@ class OnlineWalker:
         D = (self._pl - self._pk) * dt
         self._z_coef = _quintic(np.array([z]), np.array([vz]), np.zeros(1), np.zeros(1), D)
         self._z_t0 = self._pk
-        share = self.recovery.lengthened_rise if self.recovery is not None else 0.0
-        self._z_rise = share * self.config.step_height if rise else 0.0
+        assert self.recovery is not None  # (a retimed swing is a recovery's)
+        self._z_rise = self.recovery.lengthened_rise * self.config.step_height if rise else 0.0
 
     # ------------------------------------------------------------------- tick
     def update(self, measured: CoMState | None = None) -> WalkerTick:

@@ -23,12 +23,12 @@ after the horizon (the ``q_Np e(k+N_p)^2`` term is already in E'QE).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from zmpwalk.config import Config, param
+from zmpwalk.config import Config, default_of, param
 from zmpwalk.exceptions import InvalidParameter, UnstableDesign
 from zmpwalk.tracking.cart_table import AugmentedModel, CartTable
 from zmpwalk.tracking.preview import solve_preview
@@ -77,7 +77,9 @@ class MpcConfig(Config):
             value = getattr(self, name)
             if value > self.Np:
                 # the default exceeds a shorter Np: say so, the user did not give it
-                hint = " (the default: lower it too)" if value == _DEFAULTS[name] else ""
+                hint = (
+                    " (its default: lower it too)" if value == default_of(MpcConfig, name) else ""
+                )
                 raise InvalidParameter(name, f"must be <= Np = {self.Np}, got {value}{hint}")
         if self.q is not None:
             q = np.asarray(self.q, dtype=float)
@@ -96,9 +98,6 @@ class MpcConfig(Config):
     def build(self, cart: CartTable, dt: float) -> ZmpMpc:
         """The MPC of ``cart`` sampled at ``dt`` [s] (raises :class:`UnstableDesign`)."""
         return ZmpMpc(self, cart, dt)
-
-
-_DEFAULTS = {f.name: f.default for f in fields(MpcConfig)}
 
 
 @dataclass(frozen=True)
