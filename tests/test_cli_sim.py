@@ -185,3 +185,5 @@ def test_latency_lowers_the_applied_zmp_gain_and_says_so(tmp_path) -> None:
     want = delay_scaled_gains(StabilizerGains(), omega, 0.02, 0.005, cfg.servo_lag, cfg.zmp_filter)
     assert st["k_p"] == 1.0 and st["k_p_applied"] == pytest.approx(want.k_p, rel=1e-9)
     assert st["k_p_applied"] < 0.5
+    soles = s["sole_targets"]  # the settings that map the sole targets are recorded
+    assert soles["land_flat"] is cfg.land_flat and soles["reach_knee"] == cfg.reach_knee

@@ -223,6 +223,9 @@ class RunSummary:
     """the simulated sensors' noise, latency and seed"""
     recovery: dict[str, Any] | None = None
     """recovery steps taken (time, side, landing pose), capture-point excursion"""
+    sole_targets: dict[str, Any] | None = None
+    """the controller's mappings of the sole targets besides the foot damping: land flat
+    and the reach lift (their settings)"""
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = to_json_dict(self)
@@ -276,6 +279,13 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
         ),
         sensors=dataclasses.asdict(s.sensors),
         recovery=run.recovery.as_dict() if getattr(run, "recovery", None) else None,
+        sole_targets={
+            "land_flat": c.land_flat,
+            "land_flat_deadband": c.land_flat_deadband,
+            "land_flat_time": c.land_flat_time,
+            "reach_knee": c.reach_knee,
+            "unit": "rad, s, share of the start knee bend (0: off)",
+        },
     )
 
 
