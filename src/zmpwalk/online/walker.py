@@ -24,7 +24,7 @@ from zmpwalk.exceptions import InvalidParameter, check_finite
 from zmpwalk.footsteps.footstep import Footstep, SoleShape, StepLimits, StepTiming
 from zmpwalk.online.config import QpMpcConfig, RecoveryConfig, _check_period_multiple
 from zmpwalk.online.qp import Prediction, QpResult, QpWeights, WalkingQp, ds, ss
-from zmpwalk.planar import wrap_angle
+from zmpwalk.planar import wrap_angle, yaw_rotation
 from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
 
 MID = ((0, 0.5), (1, 0.5))
@@ -405,8 +405,7 @@ class OnlineWalker:
         stance sole (the nearest point; the physical ZMP is there already, the pushed
         robot loading that foot), not between the feet where the standing plan had it."""
         st = self._stance
-        c, s = math.cos(st.yaw), math.sin(st.yaw)
-        R = np.array([[c, -s], [s, c]])
+        R = yaw_rotation(st.yaw)
         half = 0.5 * np.array([self.sole.length, self.sole.width]) - self.config.zmp_margin
         zmp = self._x[0] - self._eta * self._x[2]
         local = np.clip(R.T @ (zmp - st.position_in_world), -half, half)
