@@ -70,6 +70,30 @@ def test_binary_footsteps_file_is_refused(tmp_path) -> None:
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("value", "controller", "bound"),
+    [
+        ("-0.7", "preview", "must be > 0"),
+        ("0.75", "qp", "must be a whole multiple of sampling_period"),
+    ],
+)
+def test_a_footsteps_files_timing_error_names_its_field_not_a_flag(
+    tmp_path, value, controller, bound
+) -> None:
+    """With --footsteps the timing is the file's (--single-support is refused there): an
+    error names ``timing.single_support`` of that file."""
+    plan = tmp_path / "steps.yaml"
+    text = (EXAMPLES / "footsteps.yaml").read_text()
+    assert "single_support: 0.7 " in text
+    plan.write_text(text.replace("single_support: 0.7 ", f"single_support: {value} "))
+    out = tmp_path / "o"
+    args = ["--footsteps", str(plan), "--controller", controller, "--out", str(out)]
+    proc = zmpwalk("plan", *args)
+    assert_refused(proc, f"{plan}: timing.single_support: {bound}", value)
+    assert "--single-support" not in proc.stderr
+    assert not out.exists()
+
+
 def test_a_urdf_given_as_robot_says_a_description_is_needed(tmp_path) -> None:
     proc = zmpwalk("plan", "--robot", str(BUNDLED_URDF), "--out", str(tmp_path / "o"))
     assert_refused(proc, "URDF", "description YAML")

@@ -20,16 +20,22 @@ from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
 from zmpwalk.cli.options import flag_of
 from zmpwalk.exceptions import InvalidParameter, ZmpwalkError
+from zmpwalk.footsteps import StepTiming
 from zmpwalk.sweep.command import sweep as sweep_command
 
 __all__ = ["app", "main"]
 
 
 def message_of(err: ZmpwalkError) -> str:
-    """The one-line message of a library error, naming the option that set the field."""
-    if isinstance(err, InvalidParameter):
-        return f"{flag_of(err)}: {err.message}"
-    return str(err)
+    """The one-line message of a library error, naming the option that set the field
+    (a timing field of a ``--footsteps`` plan: that file's field)."""
+    if not isinstance(err, InvalidParameter):
+        return str(err)
+    ctx = click.get_current_context(silent=True)
+    plan = ctx.params.get("footsteps") if ctx is not None else None
+    if plan is not None and err.owner is StepTiming:
+        return f"{plan}: timing.{err.field}: {err.message}"
+    return f"{flag_of(err)}: {err.message}"
 
 
 def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:

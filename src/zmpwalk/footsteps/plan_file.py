@@ -23,7 +23,7 @@ from typing import Any
 import yaml
 
 from zmpwalk.config import yaml_number
-from zmpwalk.exceptions import PlanFileError
+from zmpwalk.exceptions import InvalidParameter, PlanFileError
 from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, StepTiming
 
 _TIMING_KEYS = ("single_support", "double_support", "initial_standing", "final_standing")
@@ -76,7 +76,11 @@ def plan_from_dict(data: Any, source: str = "plan") -> FootstepPlan:
         raise PlanFileError(
             f"{source}: unknown timing keys {sorted(bad)}; valid: {list(_TIMING_KEYS)}"
         )
-    timing = StepTiming(**{k: _number(v, f"timing.{k}", source) for k, v in timing_data.items()})
+    values = {k: _number(v, f"timing.{k}", source) for k, v in timing_data.items()}
+    try:
+        timing = StepTiming(**values)
+    except InvalidParameter as err:  # the file's field, not a --single-support flag
+        raise PlanFileError(f"{source}: timing.{err.field}: {err.message}") from None
     raw = data.get("footsteps")
     if not isinstance(raw, list):
         raise PlanFileError(f"{source}: 'footsteps' must be a list of footprints")
