@@ -441,16 +441,28 @@ def test_sweep_out_naming_a_file_is_refused(tmp_path) -> None:
 
 def test_a_server_host_that_is_not_this_machines_is_refused(tmp_path) -> None:
     """--host must resolve to an address a socket here binds to (another machine's
-    address made the viewer hang)."""
+    address made the viewer hang), and not a multicast or broadcast one (they bind)."""
     for host, words in (
         ("203.0.113.7", "is not an address of this machine"),  # TEST-NET-3, never local
         ("nothost.invalid", "does not resolve"),
+        ("224.0.0.1", "multicast or broadcast"),
+        ("255.255.255.255", "multicast or broadcast"),
     ):
         for command in ("view", "drive"):
             args = [command, str(tmp_path), "--host", host] if command == "view" else [
                 command, "--host", host, "--no-browser"
             ]  # fmt: skip
             assert_refused(zmpwalk(*args), "'--host'", words)
+
+
+def test_drive_help_does_not_list_the_arm_motion_it_refuses() -> None:
+    """drive moves no arms: its --dance-* are refused (below), so its help leaves them out;
+    stand, which has --dance, lists them."""
+    runner = CliRunner()
+    drive, stand = (runner.invoke(app, [c, "--help"]) for c in ("drive", "stand"))
+    assert drive.exit_code == stand.exit_code == 0
+    assert "--dance" not in drive.output and "--k-c" in drive.output
+    assert "--dance-amplitude" in stand.output
 
 
 def test_gains_the_run_would_not_use_are_refused(tmp_path) -> None:

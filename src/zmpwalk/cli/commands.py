@@ -273,7 +273,9 @@ def report(run_dir: Path) -> None:
 
 def _host(ctx: click.Context, param: click.Parameter, value: str) -> str:
     """The address to serve on, refused unless it resolves to an address of this machine
-    (a socket binds to it): else the server hangs."""
+    (a socket binds to it; multicast and broadcast ones bind but serve nobody): else the
+    server hangs."""
+    import ipaddress
     import socket
 
     try:
@@ -282,6 +284,10 @@ def _host(ctx: click.Context, param: click.Parameter, value: str) -> str:
         raise click.BadParameter(f"{value!r} does not resolve to an address") from None
     reason = ""
     for family, kind, _, _, address in found:
+        ip = ipaddress.ip_address(str(address[0]).split("%")[0])
+        if ip.is_multicast or ip == ipaddress.IPv4Address("255.255.255.255"):
+            reason = "a multicast or broadcast address"
+            continue
         try:
             with socket.socket(family, kind) as probe:
                 probe.bind((address[0], 0, *address[2:]))
@@ -446,3 +452,8 @@ def drive(
         live.run()
     finally:
         live.close()
+
+
+for _param in drive.params:  # accepted and refused (drive moves no arms), not advertised
+    if isinstance(_param, click.Option) and (_param.name or "").startswith("dance_"):
+        _param.hidden = True
