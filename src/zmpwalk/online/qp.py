@@ -372,12 +372,6 @@ class WalkingQp:
         apart = 0.5 * s.width + 0.5 * s.width * c + 0.5 * s.length * si + L.sole_clearance
         return np.maximum(L.min_step_width, apart)
 
-    def _min_width(self, yaw_change: float) -> float:
-        s, L = self.sole, self.limits
-        c, si = abs(math.cos(yaw_change)), abs(math.sin(yaw_change))
-        apart = 0.5 * s.width * (1.0 + c) + 0.5 * s.length * si + L.sole_clearance
-        return max(L.min_step_width, apart)
-
     def sole_halfplanes(self, xy: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
         """World half-planes ``n . z <= d`` of a sole shrunk by the margin."""
         c, s = math.cos(yaw), math.sin(yaw)
@@ -455,8 +449,7 @@ class WalkingQp:
         b = st.b
         if M:
             b = b.copy()
-            for r, p, q_ in zip(st.minw_idx, st.minw_print, st.minw_prev, strict=True):
-                b[r] = -self._min_width(float(yaw[p] - yaw[q_]))
+            b[st.minw_idx] = -self.min_step_width(yaw[st.minw_print] - yaw[st.minw_prev])
         h_t = b + nx * D[:, 0] + ny * D[:, 1]
         R = h_t.shape[0]
         # exact hulls of known feet at samples, and the current polygon
