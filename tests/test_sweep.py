@@ -231,6 +231,23 @@ BAD = [
         "options.multibody_correction",
         "linear tracker",
     ),
+    # what the command line refuses as unused, a spec refuses too
+    ({"run": "walk", "options": {"steps": 2, "np": 300}}, "options.np", "unused by"),
+    (
+        {"run": "walk", "options": {"steps": 2}, "vary": {"nc": {"values": [10, 20]}}},
+        "vary.nc",
+        "unused by",
+    ),
+    (
+        {"options": {"duration": 1.0, "stabilizer": False, "k_c": 6.0}},
+        "options.k_c",
+        "sets the stabilizer",
+    ),
+    (
+        {"options": {"duration": 1.0, "dance_amplitude": 0.1}},
+        "options.dance_amplitude",
+        "add --dance",
+    ),
 ]
 
 

@@ -7,6 +7,7 @@ they set.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -201,12 +202,16 @@ _GENERATOR = ("steps", "step_length", "turn", "sideways")
 
 
 def refuse_ignored(
-    controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
+    controller: str,
+    source: FootstepPlan | OnlineWalk,
+    footsteps: Path | None,
+    is_set: Callable[[str], bool] = given,
 ) -> None:
     """Options set on the command line that this walk would not use, refused: with
     --footsteps the step generator's and the timing (the file gives both), with an online
     walk the generator's, --standing, a --controller other than qp and the preview / MPC
-    settings, without one --stop; a tracker's settings with another --controller."""
+    settings, without one --stop; a tracker's settings with another --controller.
+    ``is_set(dest)``: whether the user set an option (a sweep: its spec's keys)."""
     online = isinstance(source, OnlineWalk)
     unused: list[tuple[FieldOption | str, str]] = []
     if footsteps is not None:
@@ -229,9 +234,9 @@ def refuse_ignored(
             flag = f"--{s.flag}"
             if isinstance(default_of(s.cls, s.name), bool):
                 flag += f" / --no-{s.flag}"
-        if given(dest):
+        if is_set(dest):
             raise InvalidParameter(name, f"{why}: drop {flag}", owner=owner)
-    if online and given("controller") and controller != FixedPlanConfig.name:
+    if online and is_set("controller") and controller != FixedPlanConfig.name:
         raise InvalidParameter(
             "controller",
             "an online walk tracks with the walking QP (--qp-*): drop --controller "
@@ -240,7 +245,7 @@ def refuse_ignored(
     used = FixedPlanConfig if online else TRACKERS[controller]
     names = {cls: name for name, cls in TRACKERS.items()}
     for s in CONTROLLER:
-        if s.cls in names and s.cls is not used and given(s.dest):
+        if s.cls in names and s.cls is not used and is_set(s.dest):
             target = "an online walk (the walking QP)" if online else f"--controller {controller}"
             raise InvalidParameter(
                 s.name, f"sets --controller {names[s.cls]}, unused by {target}", owner=s.cls
@@ -326,12 +331,12 @@ def _count(n: int, word: str) -> str:
     return f"{n} {word}" + ("" if n == 1 else "es" if word.endswith("sh") else "s")
 
 
-def _refuse_unused_gains(values: Values, dance: bool | None) -> None:
+def _refuse_unused_gains(values: Values, dance: bool | None, is_set: Callable[[str], bool]) -> None:
     """The arm motion's settings without --dance (``dance`` None: a command without arm
-    motion), the stabilizer's and the foot damping's with --no-stabilizer: set on the
-    command line, refused."""
+    motion), the stabilizer's and the foot damping's with --no-stabilizer: set by the
+    user, refused."""
     for s in STABILIZER:
-        if not given(s.dest):
+        if not is_set(s.dest):
             continue
         if s.cls is ArmMotion and not dance:
             why = (
@@ -346,7 +351,7 @@ def _refuse_unused_gains(values: Values, dance: bool | None) -> None:
                 "sets the stabilizer, off with --no-stabilizer: drop one of the two",
                 owner=s.cls,
             )
-    if given("delay_gain_scaling") and values.get("stabilizer") is False:
+    if is_set("delay_gain_scaling") and values.get("stabilizer") is False:
         raise InvalidParameter(
             "delay_gain_scaling",
             "scales the stabilizer's k_p, off with --no-stabilizer: drop one of the two",
@@ -361,10 +366,11 @@ def run_settings(
     dance: bool | None,
     multibody: bool = False,
     ft_noise: str | None = None,
+    is_set: Callable[[str], bool] = given,
 ) -> RunSettings:
     """The settings of a walk or stand (servo gains: the robot's by default); ``dance``:
-    --dance, None for a command without arm motion."""
-    _refuse_unused_gains(values, dance)
+    --dance, None for a command without arm motion; ``is_set`` as in :func:`refuse_ignored`."""
+    _refuse_unused_gains(values, dance, is_set)
     controller = ControllerConfig(
         stabilizer=values["stabilizer"],
         gains=StabilizerGains(**values.of(StabilizerGains, STABILIZER)),

@@ -259,7 +259,10 @@ def build_run(
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
     check_correction(multibody, plan, cfg)
-    settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody)
+    is_set = values.__contains__  # the spec's keys: what the command line would refuse
+    if run == "walk":
+        cli_settings.refuse_ignored(command.controller, plan, None, is_set)
+    settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody, None, is_set)
     sensor_config = settings.sensors.replace(**sensors, seed=sensor_seed)
     sensor_config.delay_ticks(cfg.dt)
     settings = settings.replace(sensors=sensor_config)
