@@ -10,6 +10,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -306,6 +307,64 @@ def test_a_ray_address_nothing_answers_at_is_refused_before_anything_is_written(
         f"error: --address: no Ray cluster answers at 127.0.0.1:{port} (Connection refused)"
     ]
     assert not out.exists()
+
+
+def _server(reply: bytes | None) -> tuple[socket.socket, threading.Thread]:
+    """A TCP server on 127.0.0.1 that answers each connection with ``reply`` (None: says
+    nothing and holds it open until closed)."""
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+
+    def serve() -> None:
+        held = []
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:  # closed
+                break
+            if reply is not None:
+                conn.recv(64)
+                conn.sendall(reply)
+            held.append(conn)
+        for conn in held:
+            conn.close()
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    return server, thread
+
+
+def test_a_server_that_is_not_rays_is_refused_and_a_ray_cluster_is_not(tmp_path: Path) -> None:
+    """A TCP server that is not a Ray cluster (an HTTP one, a silent one) made ray.init wait
+    minutes: it is refused within the timeout, naming --address; a real Ray GCS (gRPC)
+    passes the same check."""
+    import ray
+
+    from zmpwalk.sweep.runner import check_address
+
+    spec = _write(tmp_path, {"run": "stand", "options": {"duration": 1.0}, "runs": 2})
+    out = tmp_path / "out"
+    for reply in (b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n", None):
+        server, thread = _server(reply)
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        start = time.monotonic()
+        with pytest.raises(SpecError) as err:
+            if reply is None:
+                check_address(address, timeout=0.5)
+            else:
+                run_sweep(spec, out, address=address, progress=False)
+        assert time.monotonic() - start < 5.0
+        assert err.value.field == "address"
+        assert f"the server at {address} is not a Ray cluster" in err.value.message
+        server.close()
+        thread.join(timeout=5)
+    assert not out.exists()
+    ray.init(num_cpus=1, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+    try:
+        check_address(ray.get_runtime_context().gcs_address)
+    finally:
+        ray.shutdown()
 
 
 def test_physics_set_on_a_copy_equal_the_builders_model(bundled: RobotModel) -> None:

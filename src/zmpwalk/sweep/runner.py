@@ -149,11 +149,34 @@ def _run(
     return result
 
 
+_H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+"""HTTP/2's client connection preface and an empty SETTINGS frame (RFC 9113, sec. 3.4)"""
+
+
+def _speaks_grpc(connection: socket.socket, timeout: float) -> bool:
+    """Whether the server answers HTTP/2's preface with its SETTINGS frame, as the gRPC
+    servers of a Ray cluster (its GCS, the Ray Client server) do at once."""
+    connection.settimeout(timeout)
+    try:
+        connection.sendall(_H2_PREFACE)
+        head = b""
+        while len(head) < 9:  # a frame header: length (3), type (1), flags, stream id
+            chunk = connection.recv(9 - len(head))
+            if not chunk:
+                break
+            head += chunk
+    except OSError:
+        return False
+    return len(head) == 9 and head[3] == 4
+
+
 def check_address(address: str | None, timeout: float = 5.0) -> None:
-    """Refuse a Ray cluster address no server answers at (``ray.init`` waits minutes for
-    one, then fails): ``HOST:PORT`` or ``ray://HOST:PORT`` must accept a TCP connection
-    within ``timeout`` [s] per resolved address (name resolution takes the resolver's
-    own time). ``auto`` and ``local`` are left to Ray."""
+    """Refuse a Ray cluster address no Ray server answers at (``ray.init`` waits minutes
+    for one, then fails): ``HOST:PORT`` or ``ray://HOST:PORT`` must accept a TCP
+    connection within ``timeout`` [s] per resolved address (name resolution takes the
+    resolver's own time) and answer as a gRPC server within ``timeout`` (another kind of
+    server, an HTTP one say, made ``ray.init`` wait minutes too). ``auto`` and ``local``
+    are left to Ray."""
     if address is None or address in ("auto", "local"):
         return
     scheme, has_scheme, rest = address.partition("://")
@@ -168,10 +191,17 @@ def check_address(address: str | None, timeout: float = 5.0) -> None:
             "address", f"must be HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}"
         )
     try:
-        socket.create_connection((host, int(port)), timeout=timeout).close()
+        connection = socket.create_connection((host, int(port)), timeout=timeout)
     except OSError as err:
         reason = err.strerror or type(err).__name__
         raise SpecError("address", f"no Ray cluster answers at {address} ({reason})") from None
+    with connection:
+        if not _speaks_grpc(connection, timeout):
+            raise SpecError(
+                "address",
+                f"the server at {address} is not a Ray cluster (it did not answer as a gRPC "
+                f"server within {timeout:g} s)",
+            )
 
 
 def _serial_rows(spec: SweepSpec, pending: list[RunSpec]) -> Iterator[Row]:
