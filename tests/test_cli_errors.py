@@ -265,7 +265,10 @@ def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> No
         (["--np", "100"], ["--np: sets --controller mpc, unused by --controller preview"]),
         (["--controller", "qp", "--preview-time", "1"], ["--preview-time: sets --controller"]),
         (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--turn", "10"], ["file gives the"]),
-        (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--single-support", "1"], ["file"]),
+        (
+            ["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--single-support", "1"],
+            ["error: --single-support: the footsteps file gives"],
+        ),
         (["--footsteps", str(EXAMPLES / "footsteps.yaml"), "--standing", "3"], ["--standing:"]),
         (["--velocity", "0.1,0,0", "--standing", "3"], ["--standing: an online walk"]),
         (["--no-stop"], ["--stop: sets an online walk", "--no-stop"]),
@@ -440,13 +443,15 @@ def test_sweep_out_naming_a_file_is_refused(tmp_path) -> None:
 
 
 def test_a_server_host_that_is_not_this_machines_is_refused(tmp_path) -> None:
-    """--host must resolve to an address a socket here binds to (another machine's
-    address made the viewer hang), and not a multicast or broadcast one (they bind)."""
+    """--host must resolve to an address of this machine a server answers at (another
+    machine's address made the viewer hang); multicast and broadcast addresses bind but
+    take no connection."""
     for host, words in (
         ("203.0.113.7", "is not an address of this machine"),  # TEST-NET-3, never local
         ("nothost.invalid", "does not resolve"),
-        ("224.0.0.1", "multicast or broadcast"),
-        ("255.255.255.255", "multicast or broadcast"),
+        ("224.0.0.1", "is not an address of this machine (a multicast address)"),
+        ("255.255.255.255", "is not an address of this machine"),
+        ("127.255.255.255", "is not an address of this machine"),  # loopback broadcast
     ):
         for command in ("view", "drive"):
             args = [command, str(tmp_path), "--host", host] if command == "view" else [

@@ -24,7 +24,7 @@ from zmpwalk.pattern import PatternConfig, generate_pattern
 from zmpwalk.robots import RobotModel
 from zmpwalk.simulation.closed_loop import simulate
 from zmpwalk.simulation.mujoco_model import SimulationConfig, build_mujoco
-from zmpwalk.sweep import SpecError, parse_spec, run_sweep
+from zmpwalk.sweep import SpecError, check_runs, parse_spec, run_sweep
 from zmpwalk.sweep.model import vary_model, worker_models
 from zmpwalk.sweep.parameters import ModelVariation
 from zmpwalk.sweep.spec import run_seed
@@ -233,7 +233,11 @@ BAD = [
         "linear tracker",
     ),
     # what the command line refuses as unused, a spec refuses too
-    ({"run": "walk", "options": {"steps": 2, "np": 300}}, "options.np", "unused by"),
+    (
+        {"run": "walk", "options": {"steps": 2, "np": 300}},
+        "options.np",
+        "sets controller: mpc, unused by controller: preview",
+    ),
     (
         {"run": "walk", "options": {"steps": 2}, "vary": {"nc": {"values": [10, 20]}}},
         "vary.nc",
@@ -242,14 +246,33 @@ BAD = [
     (
         {"options": {"duration": 1.0, "stabilizer": False, "k_c": 6.0}},
         "options.k_c",
-        "sets the stabilizer",
+        "sets the stabilizer, off with stabilizer: false",
     ),
     (
         {"options": {"duration": 1.0, "dance_amplitude": 0.1}},
         "options.dance_amplitude",
-        "add --dance",
+        "sets the arm motion: add dance: true",
     ),
 ]
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        {"run": "walk", "options": {"steps": 2, "np": 400},
+         "vary": {"controller": {"values": ["preview", "mpc"]}}},
+        {"run": "walk", "options": {"steps": 2, "k_c": 6.0},
+         "vary": {"stabilizer": {"values": [True, False]}}},
+        {"run": "stand", "options": {"duration": 1.0, "dance_amplitude": 0.1},
+         "vary": {"dance": {"values": [True, False]}}},
+    ],
+)  # fmt: skip
+def test_a_key_some_runs_use_is_not_refused(spec: dict) -> None:
+    """Under a varied switch (controller, stabilizer, dance) a key is used by the runs
+    where the switch turns it on: the spec passes the checks, every run built."""
+    runs = check_runs(parse_spec({"runs": 1, "seed": 3, **spec}))
+    switch = next(iter(spec["vary"]))
+    assert {r.params[switch] for r in runs} == set(spec["vary"][switch]["values"])
 
 
 @pytest.mark.parametrize(("change", "key", "words"), BAD)

@@ -19,7 +19,7 @@ from rich.markup import escape
 from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
 from zmpwalk.cli.options import flag_of
-from zmpwalk.exceptions import InvalidParameter, ZmpwalkError
+from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, ZmpwalkError
 from zmpwalk.footsteps import StepTiming
 from zmpwalk.sweep.command import sweep as sweep_command
 
@@ -28,12 +28,12 @@ __all__ = ["app", "main"]
 
 def message_of(err: ZmpwalkError) -> str:
     """The one-line message of a library error, naming the option that set the field
-    (a timing field of a ``--footsteps`` plan: that file's field)."""
+    (the plan's timing breaking a limit with ``--footsteps``: that file's field)."""
     if not isinstance(err, InvalidParameter):
         return str(err)
     ctx = click.get_current_context(silent=True)
     plan = ctx.params.get("footsteps") if ctx is not None else None
-    if plan is not None and err.owner is StepTiming:
+    if plan is not None and isinstance(err, InvalidFootstepPlan) and err.owner is StepTiming:
         return f"{plan}: timing.{err.field}: {err.message}"
     return f"{flag_of(err)}: {err.message}"
 

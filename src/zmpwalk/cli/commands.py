@@ -273,9 +273,9 @@ def report(run_dir: Path) -> None:
 
 def _host(ctx: click.Context, param: click.Parameter, value: str) -> str:
     """The address to serve on, refused unless it resolves to an address of this machine
-    (a socket binds to it; multicast and broadcast ones bind but serve nobody): else the
-    server hangs."""
-    import ipaddress
+    that a server answers at: a socket binds to it, listens, and takes a connection
+    (multicast and broadcast addresses bind but serve nobody; the wildcards 0.0.0.0 and
+    :: are reached on the loopback); else the server hangs or serves nobody."""
     import socket
 
     try:
@@ -284,17 +284,34 @@ def _host(ctx: click.Context, param: click.Parameter, value: str) -> str:
         raise click.BadParameter(f"{value!r} does not resolve to an address") from None
     reason = ""
     for family, kind, _, _, address in found:
-        ip = ipaddress.ip_address(str(address[0]).split("%")[0])
-        if ip.is_multicast or ip == ipaddress.IPv4Address("255.255.255.255"):
-            reason = "a multicast or broadcast address"
-            continue
         try:
-            with socket.socket(family, kind) as probe:
-                probe.bind((address[0], 0, *address[2:]))
+            _serves(family, kind, address)
             return value
         except OSError as err:
-            reason = err.strerror or str(err)
+            reason = err.strerror or str(err) or type(err).__name__
     raise click.BadParameter(f"{value!r} is not an address of this machine ({reason})")
+
+
+def _serves(family: int, kind: int, address: tuple[Any, ...]) -> None:
+    """Bind, listen and connect at ``address`` (any port); raise OSError if one fails."""
+    import ipaddress
+    import socket
+
+    ip = ipaddress.ip_address(str(address[0]).split("%")[0])
+    if ip.is_multicast:
+        raise OSError("a multicast address")
+    with socket.socket(family, kind) as server:
+        server.bind((address[0], 0, *address[2:]))
+        server.listen(1)
+        port = server.getsockname()[1]
+        target = (
+            ("::1" if family == socket.AF_INET6 else "127.0.0.1")
+            if ip.is_unspecified
+            else address[0]
+        )
+        with socket.socket(family, kind) as client:
+            client.settimeout(1.0)
+            client.connect((target, port, *address[2:]))
 
 
 def server_options(command: Any) -> Any:

@@ -131,6 +131,32 @@ def given(dest: str) -> bool:
     )
 
 
+@dataclass(frozen=True)
+class SetBy:
+    """The options a user set and how they write one: the running command's flags, or
+    (``spec``) the keys of a sweep spec (``is_set``: the spec's keys)."""
+
+    is_set: Callable[[str], bool] = given
+    spec: bool = False
+
+    def write(self, dest: str, value: bool | str | None = None) -> str:
+        """Option ``dest`` (set to ``value``) as the user writes it: ``--k-c``,
+        ``--controller mpc``, ``--no-stabilizer``; in a spec ``k_c``, ``controller:
+        mpc``, ``stabilizer: false``."""
+        if self.spec:
+            if value is None:
+                return dest
+            return f"{dest}: {str(value).lower() if isinstance(value, bool) else value}"
+        flag = dest.replace("_", "-")
+        if isinstance(value, bool):
+            return f"--{flag}" if value else f"--no-{flag}"
+        return f"--{flag}" if value is None else f"--{flag} {value}"
+
+
+COMMAND_LINE = SetBy()
+"""the running command's flags"""
+
+
 def option(*decls: str, group: str, sets: tuple[str, ...] = (), **kwargs: Any) -> Any:
     """A plain grouped option; ``sets`` names the fields it sets (for error messages)."""
     for name in sets:

@@ -7,7 +7,6 @@ they set.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +15,7 @@ import click
 from zmpwalk.balance.controller import ArmMotion, ControllerConfig
 from zmpwalk.balance.foot_damping import FootDampingGains
 from zmpwalk.balance.stabilizer import StabilizerGains
-from zmpwalk.cli.options import FieldOption, Values, given, option
+from zmpwalk.cli.options import COMMAND_LINE, FieldOption, SetBy, Values, given, option
 from zmpwalk.config import default_of, params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, StandardWalk, StepTiming, load_plan
@@ -202,16 +201,12 @@ _GENERATOR = ("steps", "step_length", "turn", "sideways")
 
 
 def refuse_ignored(
-    controller: str,
-    source: FootstepPlan | OnlineWalk,
-    footsteps: Path | None,
-    is_set: Callable[[str], bool] = given,
+    controller: str, source: FootstepPlan | OnlineWalk, footsteps: Path | None
 ) -> None:
     """Options set on the command line that this walk would not use, refused: with
     --footsteps the step generator's and the timing (the file gives both), with an online
     walk the generator's, --standing, a --controller other than qp and the preview / MPC
-    settings, without one --stop; a tracker's settings with another --controller.
-    ``is_set(dest)``: whether the user set an option (a sweep: its spec's keys)."""
+    settings, without one --stop; a tracker's settings with another --controller."""
     online = isinstance(source, OnlineWalk)
     unused: list[tuple[FieldOption | str, str]] = []
     if footsteps is not None:
@@ -234,21 +229,35 @@ def refuse_ignored(
             flag = f"--{s.flag}"
             if isinstance(default_of(s.cls, s.name), bool):
                 flag += f" / --no-{s.flag}"
-        if is_set(dest):
+        if given(dest):
             raise InvalidParameter(name, f"{why}: drop {flag}", owner=owner)
-    if online and is_set("controller") and controller != FixedPlanConfig.name:
+    if online and given("controller") and controller != FixedPlanConfig.name:
         raise InvalidParameter(
             "controller",
             "an online walk tracks with the walking QP (--qp-*): drop --controller "
             "(or --controller qp)",
         )
+    refuse_other_trackers(controller, online)
+
+
+def refuse_other_trackers(
+    controller: str, online: bool = False, user: SetBy = COMMAND_LINE
+) -> None:
+    """The settings of a tracker other than ``controller`` (an ``online`` walk: the
+    walking QP), set by the ``user``, refused."""
     used = FixedPlanConfig if online else TRACKERS[controller]
     names = {cls: name for name, cls in TRACKERS.items()}
     for s in CONTROLLER:
-        if s.cls in names and s.cls is not used and is_set(s.dest):
-            target = "an online walk (the walking QP)" if online else f"--controller {controller}"
+        if s.cls in names and s.cls is not used and user.is_set(s.dest):
+            target = (
+                "an online walk (the walking QP)"
+                if online
+                else user.write("controller", controller)
+            )
             raise InvalidParameter(
-                s.name, f"sets --controller {names[s.cls]}, unused by {target}", owner=s.cls
+                s.name,
+                f"sets {user.write('controller', names[s.cls])}, unused by {target}",
+                owner=s.cls,
             )
 
 
@@ -331,30 +340,29 @@ def _count(n: int, word: str) -> str:
     return f"{n} {word}" + ("" if n == 1 else "es" if word.endswith("sh") else "s")
 
 
-def _refuse_unused_gains(values: Values, dance: bool | None, is_set: Callable[[str], bool]) -> None:
+def _refuse_unused_gains(values: Values, dance: bool | None, user: SetBy) -> None:
     """The arm motion's settings without --dance (``dance`` None: a command without arm
     motion), the stabilizer's and the foot damping's with --no-stabilizer: set by the
-    user, refused."""
+    ``user``, refused."""
+    off = user.write("stabilizer", False)
     for s in STABILIZER:
-        if not is_set(s.dest):
+        if not user.is_set(s.dest):
             continue
         if s.cls is ArmMotion and not dance:
             why = (
-                "add --dance"
+                f"add {user.write('dance', True)}"
                 if dance is not None
-                else f"this command moves no arms: drop --{s.flag}"
+                else f"this command moves no arms: drop {user.write(s.dest)}"
             )
             raise InvalidParameter(s.name, f"sets the arm motion: {why}", owner=s.cls)
         if s.cls in (StabilizerGains, FootDampingGains) and values.get("stabilizer") is False:
             raise InvalidParameter(
-                s.name,
-                "sets the stabilizer, off with --no-stabilizer: drop one of the two",
-                owner=s.cls,
+                s.name, f"sets the stabilizer, off with {off}: drop one of the two", owner=s.cls
             )
-    if is_set("delay_gain_scaling") and values.get("stabilizer") is False:
+    if user.is_set("delay_gain_scaling") and values.get("stabilizer") is False:
         raise InvalidParameter(
             "delay_gain_scaling",
-            "scales the stabilizer's k_p, off with --no-stabilizer: drop one of the two",
+            f"scales the stabilizer's k_p, off with {off}: drop one of the two",
             owner=ControllerConfig,
         )
 
@@ -366,11 +374,12 @@ def run_settings(
     dance: bool | None,
     multibody: bool = False,
     ft_noise: str | None = None,
-    is_set: Callable[[str], bool] = given,
+    user: SetBy = COMMAND_LINE,
 ) -> RunSettings:
     """The settings of a walk or stand (servo gains: the robot's by default); ``dance``:
-    --dance, None for a command without arm motion; ``is_set`` as in :func:`refuse_ignored`."""
-    _refuse_unused_gains(values, dance, is_set)
+    --dance, None for a command without arm motion; settings the run would not use, set
+    by the ``user``, refused."""
+    _refuse_unused_gains(values, dance, user)
     controller = ControllerConfig(
         stabilizer=values["stabilizer"],
         gains=StabilizerGains(**values.of(StabilizerGains, STABILIZER)),

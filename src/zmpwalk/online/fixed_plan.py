@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from zmpwalk.constants import GRAVITY
-from zmpwalk.exceptions import InvalidParameter, check_positive
+from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, check_positive
 from zmpwalk.footsteps.footstep import FootstepPlan, SoleShape, StepLimits, StepTiming
 from zmpwalk.online.config import FixedPlanConfig
 from zmpwalk.online.qp import DS, SS, Prediction, QpWeights, WalkingQp, ds, ss
@@ -42,7 +42,7 @@ class FixedPlanTrajectory:
 def _samples(name: str, value: float, T: float, allow_zero: bool = False) -> int:
     n = round(value / T)
     if (n < 1 and not (allow_zero and n == 0)) or abs(n * T - value) > 1e-9 * max(1.0, value):
-        raise InvalidParameter(
+        raise InvalidFootstepPlan(
             name,
             f"must be a whole multiple of sampling_period = {T:g} s, got {value:g} s",
             owner=StepTiming,

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from zmpwalk.cli import settings as cli_settings
-from zmpwalk.cli.options import FieldOption, Values
+from zmpwalk.cli.options import FieldOption, SetBy, Values
 from zmpwalk.config import Config, Param, default_of, field_param, param, params
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import FootstepPlan, SoleShape, StepLimits
@@ -212,12 +212,21 @@ class BuiltRun:
     robot: str
 
 
+NOTHING_SET = SetBy(lambda _dest: False, spec=True)
+"""a spec's keys as set by nobody: nothing refused as unused (a run of a checked spec)"""
+
+
 def build_run(
-    run: str, values: Mapping[str, Any], robot: RobotDescription, sensor_seed: int = 0
+    run: str,
+    values: Mapping[str, Any],
+    robot: RobotDescription,
+    sensor_seed: int = 0,
+    user: SetBy = NOTHING_SET,
 ) -> BuiltRun:
     """The footsteps and settings of a ``run`` with parameter ``values`` (names -> values).
 
-    ``sensor_seed`` seeds the sensor noise (each run's own, see :func:`~zmpwalk.sweep.spec.sensor_seed`).
+    ``sensor_seed`` seeds the sensor noise (each run's own, see :func:`~zmpwalk.sweep.spec.sensor_seed`);
+    the keys ``user`` set and the run would not use are refused (:func:`~zmpwalk.sweep.spec.check_runs`).
 
     Validates every value (bounds, relations, the footstep limits, the pushes
     within the run, the control period against the physics step); raises
@@ -259,10 +268,9 @@ def build_run(
         )
     multibody = bool(opts["multibody_correction"]) if run == "walk" else False
     check_correction(multibody, plan, cfg)
-    is_set = values.__contains__  # the spec's keys: what the command line would refuse
     if run == "walk":
-        cli_settings.refuse_ignored(command.controller, plan, None, is_set)
-    settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody, None, is_set)
+        cli_settings.refuse_other_trackers(command.controller, user=user)
+    settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody, None, user)
     sensor_config = settings.sensors.replace(**sensors, seed=sensor_seed)
     sensor_config.delay_ticks(cfg.dt)
     settings = settings.replace(sensors=sensor_config)

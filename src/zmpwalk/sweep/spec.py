@@ -31,9 +31,17 @@ from typing import Any
 import numpy as np
 import yaml
 
+from zmpwalk.cli.options import SetBy
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.robots.description import RobotDescription, load_description
-from zmpwalk.sweep.parameters import RUNS, Parameter, build_run, parameters, spec_key
+from zmpwalk.sweep.parameters import (
+    NOTHING_SET,
+    RUNS,
+    Parameter,
+    build_run,
+    parameters,
+    spec_key,
+)
 
 KINDS = ("values", "uniform", "normal", "choice")
 """the ways a parameter varies"""
@@ -351,7 +359,7 @@ def check_runs(
     """
     desc = robot or load_description(spec.robot)
     base = {**spec.options, **{k: d.representative() for k, d in spec.vary.items()}}
-    _build(spec, base, desc, lambda key: _where(spec, key), "")
+    _build(spec, base, desc, lambda key: _where(spec, key), "", user=_set_by(spec))
     for name, dist in spec.vary.items():
         for what, value in dist.extremes():
             _build(
@@ -369,6 +377,19 @@ def check_runs(
     return todo
 
 
+SWITCHES = ("controller", "stabilizer", "dance")
+"""the keys that decide which other keys a run uses"""
+
+
+def _set_by(spec: SweepSpec) -> SetBy:
+    """The spec's keys, refused where no run would use them: with every switch fixed
+    (``np`` under ``controller: preview``); a varied switch leaves its keys to the runs
+    that use them."""
+    if any(k in spec.vary for k in SWITCHES):
+        return NOTHING_SET
+    return SetBy({*spec.options, *spec.vary}.__contains__, spec=True)
+
+
 def _build(
     spec: SweepSpec,
     values: dict[str, Any],
@@ -376,9 +397,10 @@ def _build(
     where: Any,
     prefix: str,
     seed: int = 0,
+    user: SetBy = NOTHING_SET,
 ) -> None:
     try:
-        build_run(spec.run, values, desc, seed)
+        build_run(spec.run, values, desc, seed, user)
     except SpecError:
         raise
     except InvalidParameter as err:
