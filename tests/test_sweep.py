@@ -379,7 +379,7 @@ def test_a_server_that_is_not_rays_is_refused_and_a_ray_cluster_is_not(tmp_path:
                 run_sweep(spec, out, address=address, progress=False)
         assert time.monotonic() - start < 5.0
         assert err.value.field == "address"
-        assert f"the server at {address} is not a Ray cluster" in err.value.message
+        assert f"the server at {address} is not a Ray cluster's (" in err.value.message
         server.close()
         thread.join(timeout=5)
     assert not out.exists()

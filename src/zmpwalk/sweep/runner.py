@@ -153,21 +153,24 @@ _H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 
 """HTTP/2's client connection preface and an empty SETTINGS frame (RFC 9113, sec. 3.4)"""
 
 
-def _speaks_grpc(connection: socket.socket, timeout: float) -> bool:
-    """Whether the server answers HTTP/2's preface with its SETTINGS frame, as the gRPC
-    servers of a Ray cluster (its GCS, the Ray Client server) do at once."""
+def _grpc_answer(connection: socket.socket, timeout: float) -> str:
+    """ "" when the server answers HTTP/2's preface with its SETTINGS frame, as the gRPC
+    servers of a Ray cluster (its GCS, the Ray Client server) do at once; else what it
+    did instead."""
     connection.settimeout(timeout)
+    head = b""
     try:
         connection.sendall(_H2_PREFACE)
-        head = b""
         while len(head) < 9:  # a frame header: length (3), type (1), flags, stream id
             chunk = connection.recv(9 - len(head))
             if not chunk:
-                break
+                return "it closed the connection" if not head else "it answered, not in HTTP/2"
             head += chunk
-    except OSError:
-        return False
-    return len(head) == 9 and head[3] == 4
+    except TimeoutError:
+        return f"no answer within {timeout:g} s"
+    except OSError as err:
+        return err.strerror or type(err).__name__
+    return "" if head[3] == 4 else "it answered, not in HTTP/2"
 
 
 def check_address(address: str | None, timeout: float = 5.0) -> None:
@@ -175,8 +178,8 @@ def check_address(address: str | None, timeout: float = 5.0) -> None:
     for one, then fails): ``HOST:PORT`` or ``ray://HOST:PORT`` must accept a TCP
     connection within ``timeout`` [s] per resolved address (name resolution takes the
     resolver's own time) and answer as a gRPC server within ``timeout`` (another kind of
-    server, an HTTP one say, made ``ray.init`` wait minutes too). ``auto`` and ``local``
-    are left to Ray."""
+    server, an HTTP one say, made ``ray.init`` wait minutes too; with ``RAY_USE_TLS`` the
+    TLS handshake is left to Ray). ``auto`` and ``local`` are left to Ray."""
     if address is None or address in ("auto", "local"):
         return
     scheme, has_scheme, rest = address.partition("://")
@@ -195,13 +198,13 @@ def check_address(address: str | None, timeout: float = 5.0) -> None:
     except OSError as err:
         reason = err.strerror or type(err).__name__
         raise SpecError("address", f"no Ray cluster answers at {address} ({reason})") from None
+    if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
+        connection.close()  # a TLS cluster: its handshake is Ray's
+        return
     with connection:
-        if not _speaks_grpc(connection, timeout):
-            raise SpecError(
-                "address",
-                f"the server at {address} is not a Ray cluster (it did not answer as a gRPC "
-                f"server within {timeout:g} s)",
-            )
+        why = _grpc_answer(connection, timeout)
+    if why:
+        raise SpecError("address", f"the server at {address} is not a Ray cluster's ({why})")
 
 
 def _serial_rows(spec: SweepSpec, pending: list[RunSpec]) -> Iterator[Row]:
