@@ -1,5 +1,6 @@
 """State estimator: the pendulum Kalman filter and the orientation filter against the model
-they assume, with noise of known statistics; prediction across a delay."""
+they assume, with noise of known statistics; prediction across a delay; the kinematic
+estimate against pinocchio's forward kinematics, IMU on the root link or behind joints."""
 
 from __future__ import annotations
 
@@ -7,7 +8,9 @@ import math
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
+from zmpwalk.balance.estimation import KinematicEstimator
 from zmpwalk.balance.state_estimation import CoMKalman, OrientationFilter, exp3, log3
 
 DT, ZC, G = 0.005, 0.68, 9.81
@@ -123,3 +126,50 @@ def test_kalman_tick_is_the_filter_formula() -> None:
         if np.all(np.isfinite(zmp)):
             p = zmp
         np.testing.assert_allclose(kf.update(y, zmp), x, rtol=0, atol=1e-15)
+
+
+def _posture(robot, rng: np.random.Generator, chain_angle: float) -> np.ndarray:
+    """A configuration off the nominal one: the root anywhere, turned up to ~0.5 rad, each
+    joint moved within its limits; the joints that carry the IMU frame (torso joints)
+    set ``chain_angle`` [rad] from the nominal (inside the limits)."""
+    m = robot.model
+    q = robot.q_nominal.copy()
+    q[:3] = rng.uniform(-1.0, 1.0, 3)
+    q[3:7] = pin.Quaternion(pin.exp3(rng.normal(0.0, 0.3, 3))).coeffs()
+    lo, hi = m.lowerPositionLimit[7:], m.upperPositionLimit[7:]
+    q[7:] = np.clip(q[7:] + rng.uniform(-0.2, 0.2, m.nq - 7), lo, hi)
+    for j in m.supports[m.frames[robot.imu_frame_id].parentJoint][2:]:  # past universe, root
+        i = m.joints[j].idx_q
+        q[i] = np.clip(robot.q_nominal[i] + chain_angle, lo[i - 7], hi[i - 7])
+    return q
+
+
+@pytest.mark.parametrize("name", ["bundled", "talos"])
+def test_kinematic_estimate_is_the_pose_whose_imu_reads_so(request, name: str) -> None:
+    """The bundled robot's IMU is on the root link, Talos's on the torso after two joints:
+    for random configurations q, given the encoders, the IMU frame's world rotation and
+    the left sole's world position (pinocchio FK at q), the estimate is q itself: root
+    pose, CoM and both sole poses. On Talos the torso joints turn the IMU 0.3 rad or more
+    in the root link, which a fixed mounting would read as a turned base."""
+    robot = request.getfixturevalue(name)
+    m, d = robot.model, robot.model.createData()
+    est = KinematicEstimator(robot)
+    rng = np.random.default_rng(7)
+    imu, left = robot.imu_frame_id, robot.sole_frame_ids["left"]
+    for _ in range(5):
+        q = _posture(robot, rng, 0.25)
+        pin.framesForwardKinematics(m, d, q)
+        R_imu = d.oMf[imu].rotation.copy()
+        in_root = d.oMi[1].rotation.T @ R_imu
+        turn = np.linalg.norm(pin.log3(m.frames[imu].placement.rotation.T @ in_root))
+        assert (turn > 0.3) if name == "talos" else (turn < 1e-12)
+        com = pin.centerOfMass(m, d, q)
+        soles = [d.oMf[robot.sole_frame_ids[s]] for s in ("left", "right")]
+        out = est.estimate(q[7:], R_imu, "left", d.oMf[left].translation.copy())
+        R_root = pin.Quaternion(out.q[3:7]).matrix()
+        np.testing.assert_allclose(R_root, d.oMi[1].rotation, atol=1e-12)
+        np.testing.assert_allclose(out.q[:3], q[:3], atol=1e-12)
+        np.testing.assert_allclose(out.com, com, atol=1e-12)
+        for i, M in enumerate(soles):
+            np.testing.assert_allclose(out.sole_positions[i], M.translation, atol=1e-12)
+            np.testing.assert_allclose(out.sole_rotations[i], M.rotation, atol=1e-12)

@@ -301,31 +301,41 @@ def test_init_asks_for_what_it_cannot_decide(tmp_path: Path) -> None:
     assert "# NOTE: ASK: the left leg has 5 joints" in result.text
 
 
-def test_an_imu_turned_from_its_joint_frame_is_left_out_by_init_and_refused(
+def test_an_imu_behind_a_turned_joint_frame_is_kept_and_read_through_the_joints(
     tmp_path: Path,
 ) -> None:
-    """The estimator takes the IMU's placement on its parent joint as its mounting on the
-    base: an IMU behind a joint whose frame is turned from the base's (iCub's chest)
-    would turn the estimated base; one on an aligned moving link (Talos's torso) is kept."""
+    """The bundled robot's IMU moved onto the head, behind torso_yaw, whose frame is yawed
+    a quarter turn: the IMU's placement on its joint is then a quarter turn from its
+    orientation in the pelvis (a fixed mounting would turn the estimated base). init
+    keeps it, the description loads, and standing in MuJoCo the estimated CoM follows
+    MuJoCo's within 1 mm RMS."""
+    from zmpwalk.online.commands import CommandSchedule
+    from zmpwalk.online.config import QpMpcConfig
+    from zmpwalk.online.live import WalkerTargets
+    from zmpwalk.simulation.closed_loop import simulate_source
 
-    def imu_on_head(rpy: str):
-        def edit(root: ET.Element) -> None:
-            joint = next(j for j in root.findall("joint") if j.get("name") == "imu_joint")
-            joint.find("parent").set("link", "head")  # type: ignore[union-attr]
-            torso = next(j for j in root.findall("joint") if j.get("name") == "torso_yaw")
-            torso.find("origin").set("rpy", rpy)  # type: ignore[union-attr]
+    def imu_on_head(root: ET.Element) -> None:
+        joint = next(j for j in root.findall("joint") if j.get("name") == "imu_joint")
+        joint.find("parent").set("link", "head")  # type: ignore[union-attr]
+        torso = next(j for j in root.findall("joint") if j.get("name") == "torso_yaw")
+        torso.find("origin").set("rpy", "0 0 1.5707963")  # type: ignore[union-attr]
 
-        return edit
-
-    aligned = _edited_urdf(tmp_path, imu_on_head("0 0 0"))
-    assert init_description(aligned).description.imu_frame == "imu"  # type: ignore[union-attr]
-    RobotModel(load_description(_description(tmp_path, aligned)))
-    turned = _edited_urdf(tmp_path, imu_on_head("0 0 1.5707963"))  # the torso frame yawed
+    turned = _edited_urdf(tmp_path, imu_on_head)
     result = init_description(turned)
-    assert result.description is not None and result.description.imu_frame is None
-    assert any("'imu' is turned 1.57 rad in 'pelvis'" in n for n in result.notes)
-    with pytest.raises(RobotDescriptionError, match=r"imu_frame: 'imu' is turned 1\.57 rad"):
-        RobotModel(load_description(_description(tmp_path, turned)))
+    assert result.description is not None and result.description.imu_frame == "imu"
+    robot = RobotModel(load_description(_description(tmp_path, turned)))
+    m = robot.model
+    imu = m.frames[robot.imu_frame_id]
+    assert m.names[imu.parentJoint] == "torso_yaw"  # (head_joint is fixed: merged)
+    d = robot.description
+    stand = WalkerTargets(
+        CommandSchedule.constant(0.0, 0.0, 0.0), 1.5, QpMpcConfig(com_height=d.com_height),
+        sole=d.soles["left"].shape, limits=d.step_limits(),
+    )  # fmt: skip
+    log = simulate_source(stand, robot)
+    assert not log.fell
+    error = log.com_estimate - log.com_true
+    assert np.sqrt(np.mean(error**2, axis=0)).max() < 1e-3
 
 
 def test_a_joint_rate_past_the_urdf_velocity_limit_is_refused(tmp_path: Path) -> None:

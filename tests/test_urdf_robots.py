@@ -70,15 +70,16 @@ def test_init_description_walks(name: str, tmp_path: Path) -> None:
     assert np.mean(inside >= 0.0) > 0.9
 
 
-def test_icub_walks_from_init_with_the_imu_left_out(tmp_path: Path) -> None:
-    """iCub's IMU frame is on the chest, a half turn from its joint's frame: init leaves
-    it out (read as mounted on the base with that placement it turned the estimated
-    base by a half turn and iCub fell while standing); its knees point along -x of base_link, which init notes. It walks
-    forwards and backwards."""
+def test_icub_walks_from_init_with_its_chest_imu(tmp_path: Path) -> None:
+    """iCub's IMU frame is on the chest, behind the torso joints, a half turn from its
+    joint's frame: init keeps it and the estimator mounts it through the measured torso
+    angles (read as fixed on the base with that placement, the estimated base was turned
+    a half turn and iCub fell while standing). Its knees point along -x of base_link,
+    which init notes. It walks forwards and backwards, the estimated CoM within 2 mm RMS
+    of MuJoCo's."""
     result = write_description(_erd() / URDFS["icub"], tmp_path / "icub.yaml")
     assert result.description is not None
-    assert result.description.imu_frame is None
-    assert any("'imu_frame' is turned 3.14 rad in 'base_link'" in n for n in result.notes)
+    assert result.description.imu_frame == "imu_frame"
     assert any("knees point along -x of 'base_link'" in n for n in result.notes)
     assert any("wider (y) than long (x)" in n for n in result.notes)  # turned foot meshes
     robot = RobotModel(load_description(tmp_path / "icub.yaml"))
@@ -87,14 +88,14 @@ def test_icub_walks_from_init_with_the_imu_left_out(tmp_path: Path) -> None:
     knee = d.oMi[m.getJointId("l_knee")].translation[0]
     ankle = d.oMi[m.getJointId("l_ankle_pitch")].translation[0]
     assert knee < ankle - 0.05  # pinocchio FK: the bent knee lies on the root's -x side
-    # the chest IMU frame's placement in its parent joint (what the estimator read as
-    # its mounting on the root link) is a half turn from its true orientation in the
-    # root link (pinocchio FK at q = 0): the estimated up was the base's y
+    # the chest IMU frame's placement in its parent joint is a half turn from its
+    # orientation in the root link (pinocchio FK at q = 0): no fixed mounting reads it
     import pinocchio as pin
 
     q0 = pin.neutral(m)
     pin.framesForwardKinematics(m, d, q0)
     fid = m.getFrameId("imu_frame")
+    assert m.frames[fid].parentJoint != 1
     error = m.frames[fid].placement.rotation.T @ d.oMf[fid].rotation
     assert abs(np.linalg.norm(pin.log3(error)) - np.pi) < 1e-3
     for length in (robot.description.step_length, -robot.description.step_length):
@@ -106,6 +107,8 @@ def test_icub_walks_from_init_with_the_imu_left_out(tmp_path: Path) -> None:
         assert np.mean(inside >= 0.0) > 0.95
         walked = run.log.com_true[-1, 0] - run.log.com_true[0, 0]
         assert abs(walked - 4 * length) < 0.3 * abs(length)
+        error = run.log.com_estimate - run.log.com_true
+        assert np.sqrt(np.mean(error**2, axis=0)).max() < 2e-3
 
 
 def _planar_sole_x(robot_model, data, joints, hip_pitch: float, knee: float) -> tuple[float, float]:

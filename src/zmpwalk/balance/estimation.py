@@ -13,7 +13,7 @@ import pinocchio as pin
 from numba import njit
 
 from zmpwalk.constants import GRAVITY, SIDES
-from zmpwalk.robots.model import RobotModel
+from zmpwalk.robots.model import ROOT_JOINT, RobotModel
 
 
 @dataclass(frozen=True)
@@ -168,9 +168,12 @@ class KinematicEstimate:
 class KinematicEstimator:
     """Floating-base estimate: joint encoders + IMU orientation, anchored at the stance sole.
 
-    The base orientation is the IMU's (mounted with ``imu_in_base``); the base
-    position is chosen so that the stance sole sits at its known world position
-    (the planned footprint: the stance foot is assumed not to slip).
+    The base orientation is the IMU's, turned by the IMU's mounting: fixed on the root
+    link (its frame's placement there); on a link behind joints (a chest IMU after the
+    torso joints), R_root = R_imu R_ri(q)^T each tick, R_ri(q) the IMU frame's rotation in
+    the root link at the measured joint angles (forward kinematics). The base position
+    is chosen so that the stance sole sits at its known world position (the planned
+    footprint: the stance foot is assumed not to slip).
     """
 
     def __init__(self, robot: RobotModel) -> None:
@@ -178,8 +181,13 @@ class KinematicEstimator:
         self.model = robot.model
         self.data = robot.model.createData()
         m = robot.model
-        if robot.imu_frame_id is not None:
-            self.imu_in_base = m.frames[robot.imu_frame_id].placement.rotation
+        imu = robot.imu_frame_id
+        self._imu_behind_joints: int | None = None
+        """the IMU frame's id when it moves in the root link (None: fixed on it)"""
+        if imu is not None and m.frames[imu].parentJoint != ROOT_JOINT:
+            self._imu_behind_joints = imu
+        if imu is not None and self._imu_behind_joints is None:
+            self.imu_in_base = m.frames[imu].placement.rotation
         else:
             self.imu_in_base = np.eye(3)
         self._sole_ids = [robot.sole_frame_ids[s] for s in SIDES]
@@ -194,14 +202,37 @@ class KinematicEstimator:
         stance: str,
         stance_sole_position: np.ndarray,
     ) -> KinematicEstimate:
+        """The estimate from the encoders ``joints`` [rad], the IMU frame's orientation
+        ``imu_rotation`` (IMU -> world) and the stance sole's world position [m]."""
         m, d = self.model, self.data
-        R_base = imu_rotation @ self.imu_in_base.T
         q = np.empty(m.nq)
         q[:3] = 0.0
-        q[3:7] = pin.Quaternion(R_base).coeffs()
         q[7:] = joints
-        # kinematics and CoM with the base at the origin; then every point shifts by
-        # the same translation, the one that puts the stance sole where it stands
+        if self._imu_behind_joints is None:
+            R_base = imu_rotation @ self.imu_in_base.T
+            q[3:7] = pin.Quaternion(R_base).coeffs()
+            com, positions, rotations = self._kinematics(q)
+        else:
+            # kinematics with the root at identity, then the whole tree turned about the
+            # root's origin onto the orientation the IMU reads
+            q[3:7] = (0.0, 0.0, 0.0, 1.0)
+            com, positions, rotations = self._kinematics(q)
+            R_ri = pin.updateFramePlacement(m, d, self._imu_behind_joints).rotation
+            R_base = imu_rotation @ R_ri.T
+            q[3:7] = pin.Quaternion(R_base).coeffs()
+            com, positions, rotations = R_base @ com, positions @ R_base.T, R_base @ rotations
+        # every point shifts by the same translation, the one that puts the stance sole
+        # where it stands
+        self._com, self._positions = com, positions
+        shift = stance_sole_position - positions[SIDES.index(stance)]
+        q[:3] = shift
+        return KinematicEstimate(
+            q=q, com=com + shift, sole_positions=positions + shift, sole_rotations=rotations
+        )
+
+    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CoM (3,), sole positions (2, 3) and rotations (2, 3, 3) at ``q``, base at the origin."""
+        m, d = self.model, self.data
         com = pin.centerOfMass(m, d, q)
         positions = np.empty((2, 3))
         rotations = np.empty((2, 3, 3))
@@ -209,12 +240,7 @@ class KinematicEstimator:
             M = pin.updateFramePlacement(m, d, fid)
             positions[i] = M.translation
             rotations[i] = M.rotation
-        self._com, self._positions = com, positions
-        shift = stance_sole_position - positions[SIDES.index(stance)]
-        q[:3] = shift
-        return KinematicEstimate(
-            q=q, com=com + shift, sole_positions=positions + shift, sole_rotations=rotations
-        )
+        return com, positions, rotations
 
     def com_at(self, stance: str, stance_sole_position: np.ndarray) -> np.ndarray:
         """The last estimate's CoM with another anchor: what :meth:`estimate` of the same

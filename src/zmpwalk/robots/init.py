@@ -13,9 +13,9 @@ joint at 0, the legs straight) and decides:
   the root link's x, y axes), on that bottom plane, axes those of the root link;
 - **arms**: position tasks on the two leaf chains reaching furthest to each side,
   their first four joints after the branch (shoulder, elbow), ending at the leaf link;
-- **base**: the root link; **IMU**: a frame whose name holds "imu", if any, whose
-  placement on its parent joint is its orientation in the root link (the mounting
-  the estimator reads; a turned one is noted and left out);
+- **base**: the root link; **IMU**: a frame whose name holds "imu", if any (one on
+  the root link first; one behind joints, a chest IMU, is mounted through the
+  measured joint angles);
   **ankle F/T frame**: a frame of the foot named with "ft", else the foot link;
 - **nominal posture, com_height, step width and lengths, servo gains**:
   :func:`zmpwalk.robots.derive.derive_missing` (bent-knee posture inside the
@@ -48,6 +48,7 @@ from zmpwalk.robots.description import (
     example_robot_data_dir,
 )
 from zmpwalk.robots.meshes import link_collision_points
+from zmpwalk.robots.model import ROOT_JOINT
 
 FOOTPRINT_DEPTH = 0.005
 """[m] collision points this close above a foot's lowest one form its footprint"""
@@ -240,36 +241,16 @@ def _arms(m: pin.Model, d: pin.Data, legs: set[str]) -> dict[str, tuple[list[str
     return out
 
 
-def _imu(m: pin.Model, d: pin.Data, base: str, notes: list[str]) -> str | None:
-    """A frame named with "imu" whose mounting the estimator reads right, if any.
-
-    The estimator takes an IMU frame's placement on its parent joint as its mounting
-    on the root link: true on the root link, and on a moving link whose joint frame is
-    aligned with the root at q = 0 (Talos's torso); an IMU frame turned from its
-    joint's frame (iCub's, on the chest: a half turn) is noted and left out, the IMU
-    is then simulated at the base.
-    """
-    from zmpwalk.robots.model import IMU_TOLERANCE, imu_mounting_error
-
-    q = pin.neutral(m)
-    base_id = m.getFrameId(base)
-    good: list[tuple[tuple[bool, bool, str], float]] = []
-    turned: list[tuple[tuple[bool, bool, str], float]] = []
-    for i, f in enumerate(m.frames):
-        if "imu" not in f.name.lower():
-            continue
-        turn = imu_mounting_error(m, d, i, base_id, q)
-        key = (f.parentJoint != 1, f.type != pin.FrameType.BODY, f.name)
-        (good if turn <= IMU_TOLERANCE else turned).append((key, turn))
-    if turned and not good:
-        (_, _, name), turn = min(turned)
-        joint = m.names[m.frames[m.getFrameId(name)].parentJoint]
-        notes.append(
-            f"the IMU frame {name!r} is turned {turn:.3g} rad in {base!r} from its placement on "
-            f"joint {joint!r} (the mounting the estimator reads): left out, the IMU is "
-            "simulated at the base frame"
-        )
-    return min(good)[0][2] if good else None
+def _imu(m: pin.Model) -> str | None:
+    """A frame named with "imu", if any: on the root link first, then body frames, then
+    by name (the estimator turns an IMU behind joints into the root's orientation
+    through the measured joint angles)."""
+    found = [
+        (f.parentJoint != ROOT_JOINT, f.type != pin.FrameType.BODY, f.name)
+        for f in m.frames
+        if "imu" in f.name.lower()
+    ]
+    return min(found)[2] if found else None
 
 
 def _ft_frame(m: pin.Model, foot: _Foot) -> str:
@@ -307,7 +288,9 @@ def init_description(
     notes: list[str] = []
     points = link_collision_points(path, dirs)
     feet = _feet(m, d, points, notes)
-    base = next(f.name for f in m.frames if f.type == pin.FrameType.BODY and f.parentJoint == 1)
+    base = next(
+        f.name for f in m.frames if f.type == pin.FrameType.BODY and f.parentJoint == ROOT_JOINT
+    )
     legs = {j for f in feet.values() for j in f.chain}
     arms = _arms(m, d, legs)
     if len(arms) < 2:
@@ -350,7 +333,7 @@ def init_description(
         com_height=math.nan,
         soles=soles,
         limbs=tuple(limbs),
-        imu_frame=_imu(m, d, base, notes),
+        imu_frame=_imu(m),
         package_dirs=dirs,
     )
     loaded: RobotDescription | None = None
@@ -451,7 +434,7 @@ def _yaml(
     if desc.imu_frame:
         lines.append(f"imu_frame: {desc.imu_frame}")
     else:
-        lines.append("# imu_frame: none usable; the IMU is simulated at the base frame")
+        lines.append("# imu_frame: none found; the IMU is simulated at the base frame")
     if complete:
         lines += [
             f"com_height: {desc.com_height:g}         # CoM above the soles in the nominal posture",

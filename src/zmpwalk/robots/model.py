@@ -64,22 +64,8 @@ def _add_sole_frame(m: pin.Model, sole: Sole, parent_id: int, side: str) -> None
     )
 
 
-IMU_TOLERANCE = 0.01
-"""[rad] largest turn between an IMU frame's placement on its parent joint and its
-orientation in the base frame (nominal posture): the estimator takes the former as the
-IMU's mounting on the base"""
-
-
-def imu_mounting_error(
-    m: pin.Model, d: pin.Data, imu_id: int, base_id: int, q: np.ndarray
-) -> float:
-    """Angle [rad] between the IMU frame's placement on its parent joint and its
-    orientation in the base frame at ``q`` (0 for a frame on the root link; iCub's
-    chest IMU: a half turn)."""
-    pin.framesForwardKinematics(m, d, q)
-    in_base = d.oMf[base_id].rotation.T @ d.oMf[imu_id].rotation
-    read = m.frames[imu_id].placement.rotation
-    return float(np.linalg.norm(pin.log3(read.T @ in_base)))
+ROOT_JOINT = 1
+"""pinocchio's index of the free-flyer root joint (0 is the universe)"""
 
 
 class RobotModel:
@@ -113,7 +99,7 @@ class RobotModel:
         self.data = self.model.createData()
 
         self.base_frame_id = frame_id(description.base_frame, "base_frame")
-        if m.frames[self.base_frame_id].parentJoint != 1:
+        if m.frames[self.base_frame_id].parentJoint != ROOT_JOINT:
             raise RobotDescriptionError(
                 f"base_frame: {description.base_frame!r} must be the URDF's root link"
             )
@@ -178,16 +164,6 @@ class RobotModel:
                 )
             q[iq] = value
         self.q_nominal = q
-        if self.imu_frame_id is not None:
-            turn = imu_mounting_error(m, self.data, self.imu_frame_id, self.base_frame_id, q)
-            if turn > IMU_TOLERANCE:
-                joint = m.names[m.frames[self.imu_frame_id].parentJoint]
-                raise RobotDescriptionError(
-                    f"imu_frame: {description.imu_frame!r} is turned {turn:.3g} rad in the base "
-                    f"frame from its placement on joint {joint!r} (the mounting the estimator "
-                    f"reads), more than {IMU_TOLERANCE:g} rad; omit it: the IMU is then "
-                    "simulated at the base"
-                )
         self.lower = m.lowerPositionLimit.copy()
         self.upper = m.upperPositionLimit.copy()
         self.velocity_limit = m.velocityLimit.copy()
