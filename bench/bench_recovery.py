@@ -10,7 +10,8 @@ towards the loaded foot (``bounds``: the push-side foot must step out, after the
 foot has stepped beside it; the ankle holds the capture point at the loaded sole's
 outer edge meanwhile). Run by hand:
 ``.venv/bin/python bench/bench_recovery.py [standing] [scan] [walking] [grid] [theory]
-[bounds] [FIELD=VALUE ...]`` (RecoveryConfig overrides)
+[bounds] [FIELD=VALUE ...] [shift=S]`` (RecoveryConfig overrides; ``shift``: the grid's
+pushes S seconds later)
 (a few minutes on one core).
 """
 
@@ -121,6 +122,9 @@ def main() -> None:
         k: (v.lower() == "true") if v.lower() in ("true", "false") else float(v)
         for k, v in (a.split("=", 1) for a in sys.argv[1:] if "=" in a)
     }
+    # grid: every push later by shift [s] (the count's spread between shifted grids is
+    # its noise: compare settings on several)
+    shift = float(overrides.pop("shift", 0.0))
 
     def run(vx, duration, push, stepping):
         src = WalkerTargets(
@@ -180,7 +184,7 @@ def main() -> None:
             row = []
             for dr in ("x", "-x", "y", "-y"):
                 n = [
-                    sum(not run(0.2, 8.0, Push(t + o, J, dr), True)[0].fell
+                    sum(not run(0.2, 8.0, Push(t + o + shift, J, dr), True)[0].fell
                         for o in (-0.05, 0.0, 0.05))
                     for J in (15.0, 20.0, 25.0, 30.0)
                 ]  # fmt: skip
