@@ -327,6 +327,25 @@ def test_an_imu_behind_a_turned_joint_frame_is_kept_and_read_through_the_joints(
     m = robot.model
     imu = m.frames[robot.imu_frame_id]
     assert m.names[imu.parentJoint] == "torso_yaw"  # (head_joint is fixed: merged)
+    # the estimate at random torso yaws and root poses is the configuration whose IMU
+    # frame (pinocchio FK) reads so
+    import pinocchio as pin
+
+    from zmpwalk.balance.estimation import KinematicEstimator
+
+    est, data, rng = KinematicEstimator(robot), m.createData(), np.random.default_rng(1)
+    yaw = m.joints[imu.parentJoint].idx_q
+    for _ in range(5):
+        q = robot.q_nominal.copy()
+        q[:3] = rng.uniform(-1.0, 1.0, 3)
+        q[3:7] = pin.Quaternion(pin.exp3(rng.normal(0.0, 0.3, 3))).coeffs()
+        q[yaw] = rng.uniform(-0.5, 0.5)
+        pin.framesForwardKinematics(m, data, q)
+        left = data.oMf[robot.sole_frame_ids["left"]].translation.copy()
+        out = est.estimate(q[7:], data.oMf[robot.imu_frame_id].rotation, "left", left)
+        np.testing.assert_allclose(pin.Quaternion(out.q[3:7]).matrix(), data.oMi[1].rotation,
+                                   atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(out.com, pin.centerOfMass(m, data, q), atol=1e-12)
     d = robot.description
     stand = WalkerTargets(
         CommandSchedule.constant(0.0, 0.0, 0.0), 1.5, QpMpcConfig(com_height=d.com_height),

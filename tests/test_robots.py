@@ -90,6 +90,13 @@ def test_missing_joint_lists_existing_joints(tmp_path) -> None:
         RobotModel(load_description(path))
 
 
+def test_an_imu_frame_off_the_robot_is_refused(tmp_path) -> None:
+    """pinocchio's world frame 'universe' exists in every model but hangs on no link."""
+    path = _write_description(tmp_path, imu_frame="universe")
+    with pytest.raises(RobotDescriptionError, match=r"imu_frame: 'universe' is a world frame"):
+        RobotModel(load_description(path))
+
+
 def test_both_soles_on_one_frame_are_refused(tmp_path) -> None:
     import yaml
 

@@ -24,6 +24,7 @@ from zmpwalk.pattern import PatternConfig, generate_pattern
 from zmpwalk.pipeline import RunSettings, simulate_run
 from zmpwalk.robots import TALOS, RobotModel, load_description
 from zmpwalk.robots.init import write_description
+from zmpwalk.robots.model import ROOT_JOINT
 
 pytestmark = needs_robot_data
 
@@ -73,10 +74,9 @@ def test_init_description_walks(name: str, tmp_path: Path) -> None:
 def test_icub_walks_from_init_with_its_chest_imu(tmp_path: Path) -> None:
     """iCub's IMU frame is on the chest, behind the torso joints, a half turn from its
     joint's frame: init keeps it and the estimator mounts it through the measured torso
-    angles (read as fixed on the base with that placement, the estimated base was turned
-    a half turn and iCub fell while standing). Its knees point along -x of base_link,
-    which init notes. It walks forwards and backwards, the estimated CoM within 2 mm RMS
-    of MuJoCo's."""
+    angles (a fixed mounting with that placement would turn the estimated base a half
+    turn). Its knees point along -x of base_link, which init notes. It walks forwards
+    and backwards, the estimated CoM within 2 mm RMS of MuJoCo's."""
     result = write_description(_erd() / URDFS["icub"], tmp_path / "icub.yaml")
     assert result.description is not None
     assert result.description.imu_frame == "imu_frame"
@@ -95,7 +95,7 @@ def test_icub_walks_from_init_with_its_chest_imu(tmp_path: Path) -> None:
     q0 = pin.neutral(m)
     pin.framesForwardKinematics(m, d, q0)
     fid = m.getFrameId("imu_frame")
-    assert m.frames[fid].parentJoint != 1
+    assert m.frames[fid].parentJoint != ROOT_JOINT
     error = m.frames[fid].placement.rotation.T @ d.oMf[fid].rotation
     assert abs(np.linalg.norm(pin.log3(error)) - np.pi) < 1e-3
     for length in (robot.description.step_length, -robot.description.step_length):

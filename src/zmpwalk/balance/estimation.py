@@ -184,12 +184,12 @@ class KinematicEstimator:
         imu = robot.imu_frame_id
         self._imu_behind_joints: int | None = None
         """the IMU frame's id when it moves in the root link (None: fixed on it)"""
+        self._imu_in_root = np.eye(3)
+        """the IMU's fixed rotation in the root link (on the root link, or none: the base)"""
         if imu is not None and m.frames[imu].parentJoint != ROOT_JOINT:
             self._imu_behind_joints = imu
-        if imu is not None and self._imu_behind_joints is None:
-            self.imu_in_base = m.frames[imu].placement.rotation
-        else:
-            self.imu_in_base = np.eye(3)
+        elif imu is not None:
+            self._imu_in_root = m.frames[imu].placement.rotation
         self._sole_ids = [robot.sole_frame_ids[s] for s in SIDES]
         # the last estimate with the base at the origin: CoM (3,) and sole positions (2, 3)
         self._com = np.zeros(3)
@@ -209,7 +209,7 @@ class KinematicEstimator:
         q[:3] = 0.0
         q[7:] = joints
         if self._imu_behind_joints is None:
-            R_base = imu_rotation @ self.imu_in_base.T
+            R_base = imu_rotation @ self._imu_in_root.T
             q[3:7] = pin.Quaternion(R_base).coeffs()
             com, positions, rotations = self._kinematics(q)
         else:

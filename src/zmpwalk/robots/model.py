@@ -114,6 +114,11 @@ class RobotModel:
         self.imu_frame_id = (
             frame_id(description.imu_frame, "imu_frame") if description.imu_frame else None
         )
+        if self.imu_frame_id is not None and m.frames[self.imu_frame_id].parentJoint == 0:
+            raise RobotDescriptionError(
+                f"imu_frame: {description.imu_frame!r} is a world frame, not on the robot: "
+                "name a frame on one of its links"
+            )
         for side in description.soles:
             if description.leg(side).task != "pose":
                 raise RobotDescriptionError(f"limbs: the {side} leg's task must be 'pose'")

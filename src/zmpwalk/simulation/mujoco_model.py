@@ -34,7 +34,7 @@ import pinocchio as pin
 from zmpwalk.config import Config, param
 from zmpwalk.constants import SIDES, Side
 from zmpwalk.exceptions import InvalidParameter, RobotDescriptionError
-from zmpwalk.robots.model import RobotModel
+from zmpwalk.robots.model import ROOT_JOINT, RobotModel
 
 GROUND_COLLISION = (1, 2)
 """(contype, conaffinity) of the ground: it touches the robot's geoms"""
@@ -428,6 +428,6 @@ def _body_of_frame(
     m = robot.model
     f = m.frames[frame_id]
     joint = f.parentJoint
-    if joint == 1:
+    if joint == ROOT_JOINT:
         return robot.description.base_frame, f.placement
     return children[m.names[joint]], f.placement
