@@ -72,6 +72,24 @@ def test_stand_with_push_and_dance(tmp_path) -> None:
     assert s["dance"]["frequency"] == 0.5
 
 
+@pytest.mark.parametrize("stepping", ["--stepping", "--no-stepping"])
+def test_a_stand_runs_as_long_as_its_plan_with_or_without_steps(tmp_path, stepping) -> None:
+    """A stand of --duration D is a plan of D + one double support (0.1 s); with recovery
+    steps (the live walker) and without, the simulation covers the plan's whole length,
+    so a push the up-front check accepts in its last 0.1 s is applied, not refused
+    after the run."""
+    out = tmp_path / "stand"
+    args = ["stand", "--duration", "0.5", "--push-time", "0.55", "--push-impulse", "2"]
+    args += ["--push-direction", "x", stepping, "--no-video", "--no-report", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    (names, sim), (pnames, planned) = read_csv(out / "sim.csv"), read_csv(out / "trajectory.csv")
+    end = sim[-1, names.index("t")]
+    assert end == pytest.approx(planned[-1, pnames.index("t")]) and end == pytest.approx(0.6)
+    pushed = json.loads((out / "summary.json").read_text())["pushes"][0]
+    assert pushed["time"] == pytest.approx(0.55)
+
+
 def test_video_when_rendering_is_available(tmp_path) -> None:
     mujoco = pytest.importorskip("mujoco")
     try:

@@ -99,12 +99,13 @@ def standing_walk(plan: FootstepPlan, config: PatternConfig) -> OnlineWalk:
 
     The walker's feet stand ``step_width`` apart about the origin: the plan's first two
     footprints must be side by side about it (as :func:`zmpwalk.footsteps.standing` puts them).
+    It lasts as long as the plan (:attr:`FootstepPlan.duration`), as the stand without
+    recovery steps does.
     """
     a, b = plan.footsteps[:2]
     width = abs(a.y - b.y)
-    duration = plan.timing.initial_standing + plan.timing.final_standing
     return OnlineWalk(
-        CommandSchedule.constant(0.0, 0.0, 0.0), duration, QpMpcConfig(step_width=width)
+        CommandSchedule.constant(0.0, 0.0, 0.0), plan.duration, QpMpcConfig(step_width=width)
     )
 
 
