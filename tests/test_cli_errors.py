@@ -394,6 +394,30 @@ def test_plot_report_and_view_refuse_a_folder_that_is_not_one_run(tmp_path) -> N
         assert_refused(zmpwalk(command, str(damaged)), "not readable JSON")
 
 
+def test_plot_and_report_refuse_a_damaged_run_folder_in_one_line(tmp_path) -> None:
+    """A walk's folder without its sim.csv, with a text cell in it, or whose summary.json
+    lacks the entries the figure reads: one line naming the file, exit 2, as for a
+    folder without summary.json."""
+    import shutil
+
+    run = tmp_path / "run"
+    proc = zmpwalk("walk", "--steps", "1", "--no-video", "--no-report", "--out", str(run))
+    assert proc.returncode == 0, proc.stderr
+    cases = {"no sim": "holds no sim.csv", "text cell": "sim.csv: could not convert string"}
+    for name in cases:
+        shutil.copytree(run, tmp_path / name)
+    (tmp_path / "no sim" / "sim.csv").unlink()
+    sim = tmp_path / "text cell" / "sim.csv"
+    lines = sim.read_text().splitlines()
+    lines[3] = ",".join(["abc", *lines[3].split(",")[1:]])
+    sim.write_text("\n".join(lines) + "\n")
+    for command in ("plot", "report"):
+        for name, words in cases.items():
+            assert_refused(zmpwalk(command, str(tmp_path / name)), words)
+    (run / "summary.json").write_text('{"command": "walk"}')
+    assert_refused(zmpwalk("plot", str(run)), "summary.json: no 'pattern' entry")
+
+
 def test_an_errors_unit_in_brackets_reaches_the_terminal(tmp_path) -> None:
     """rich read '[s]' as a style tag and dropped it ('must be > 0 , got 0')."""
     proc = zmpwalk("plan", "--single-support", "0", "--out", str(tmp_path / "o"))

@@ -33,6 +33,10 @@ class PlanFileError(ZmpwalkError, ValueError):
     """A footstep plan file is missing, unreadable or malformed."""
 
 
+class ResultFileError(ZmpwalkError, ValueError):
+    """A run folder's file (CSV, summary.json) is missing, unreadable or malformed."""
+
+
 class UnstableDesign(ZmpwalkError, ValueError):
     """A controller design whose closed loop is not asymptotically stable."""
 

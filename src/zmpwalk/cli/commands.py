@@ -7,6 +7,8 @@ folder that is published only when the run has succeeded (``results.output``).
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -258,7 +260,9 @@ def plot(run_dir: Path) -> None:
     from zmpwalk.results.plots import plot_run
 
     _check_run_dir(run_dir)
-    click.echo(f"  wrote {plot_run(run_dir)}")  # written beside as a temp file, then renamed
+    with _reading(run_dir):
+        path = plot_run(run_dir)  # written beside as a temp file, then renamed
+    click.echo(f"  wrote {path}")
 
 
 @click.command()
@@ -268,7 +272,9 @@ def report(run_dir: Path) -> None:
     from zmpwalk.results.report import write_report
 
     _check_run_dir(run_dir)
-    click.echo(f"  wrote {write_report(run_dir)}")
+    with _reading(run_dir):
+        path = write_report(run_dir)
+    click.echo(f"  wrote {path}")
 
 
 def _host(ctx: click.Context, param: click.Parameter, value: str) -> str:
@@ -367,6 +373,28 @@ def _check_run_dir(run_dir: Path) -> None:
         ) from None
     if not isinstance(summary, dict):
         raise InvalidParameter("run_dir", f"{run_dir}/summary.json does not hold a run's summary")
+    if "simulation" in summary and not (run_dir / "sim.csv").is_file():
+        raise InvalidParameter(
+            "run_dir",
+            f"{run_dir} holds no sim.csv, the log of the simulation its summary.json records",
+        )
+
+
+@contextlib.contextmanager
+def _reading(run_dir: Path) -> Iterator[None]:
+    """A summary.json without a key the figures need is a damaged run folder: one line."""
+    from zmpwalk.exceptions import ResultFileError
+
+    try:
+        yield
+    except KeyError as err:
+        raise ResultFileError(
+            f"{run_dir}/summary.json: no {err} entry (not a whole zmpwalk summary)"
+        ) from None
+    except TypeError as err:
+        raise ResultFileError(
+            f"{run_dir}/summary.json: an entry of the wrong type ({err})"
+        ) from None
 
 
 @click.group()

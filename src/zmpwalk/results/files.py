@@ -57,13 +57,22 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     """Read a numeric CSV written by :func:`write_csv` (text columns dropped).
 
     A column is numeric when its first row parses as a number; the table is then
-    read by numpy's C parser, column by column of those.
+    read by numpy's C parser, column by column of those. A table that does not
+    parse (a text cell in a numeric column, ragged rows, no rows) raises
+    :class:`~zmpwalk.exceptions.ResultFileError` naming the file.
     """
+    from zmpwalk.exceptions import ResultFileError
+
     with open(path, encoding="utf-8") as fh:
         header = fh.readline().strip().split(",")
         first = fh.readline().strip().split(",")
     keep = [j for j, value in enumerate(first) if _is_number(value)]
-    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=keep, ndmin=2)
+    if not keep:
+        raise ResultFileError(f"{path}: no row of numbers under its header")
+    try:
+        data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=keep, ndmin=2)
+    except ValueError as err:
+        raise ResultFileError(f"{path}: {str(err).strip().rstrip('.')}") from None
     return [header[j] for j in keep], data
 
 
