@@ -291,6 +291,18 @@ def test_options_the_walk_would_not_use_are_refused(tmp_path, args, words) -> No
     assert not out.exists()
 
 
+def test_recovery_steps_asked_of_a_footstep_walk_are_refused(tmp_path) -> None:
+    """A walk of footsteps follows its plan (preview control): --stepping there is refused;
+    --no-stepping holds (the ankle alone) and runs, as on a stand or an online walk."""
+    out = tmp_path / "o"
+    words = ["--stepping: recovery steps are the live walker's", "drop --stepping"]
+    assert_refused(zmpwalk("walk", "--steps", "1", "--stepping", "--out", str(out)), *words)
+    assert not out.exists()
+    args = ["walk", "--steps", "1", "--no-stepping", "--no-video", "--no-report", "--out"]
+    result = CliRunner().invoke(app, [*args, str(out)])
+    assert result.exit_code == 0, result.output
+
+
 def test_the_options_an_online_walk_uses_are_accepted(tmp_path) -> None:
     """The walking QP's --qp-* settings, --controller qp (the same QP), the step timing and
     width, --no-stop: an online walk uses them all."""

@@ -253,6 +253,11 @@ BAD = [
         "options.dance_amplitude",
         "sets the arm motion: add dance: true",
     ),
+    (
+        {"run": "walk", "options": {"steps": 2}, "vary": {"stepping": {"values": [True, False]}}},
+        "vary.stepping",
+        "a walk of footsteps follows its plan: drop stepping: true",
+    ),
 ]
 
 
