@@ -293,15 +293,23 @@ def test_a_bad_spec_is_one_error_naming_its_key_and_nothing_runs(
     assert not out.exists()
 
 
-def test_the_command_prints_one_line_and_exits_2(tmp_path: Path) -> None:
-    spec = _write(tmp_path, {"run": "stand", "vary": {"friction": {"uniform": [1.0, 0.5]}}})
+@pytest.mark.parametrize(
+    ("spec", "line"),
+    [
+        ({"run": "stand", "vary": {"friction": {"uniform": [1.0, 0.5]}}},
+         "error: vary.friction.uniform: empty range: lo must be < hi, got lo 1, hi 0.5"),
+        # the spec's seed, not the command line's --seed (the sensor-noise seed)
+        ({"run": "stand", "seed": -1}, "error: seed: must be in [0, 9223372036854775807], got -1"),
+    ],
+)  # fmt: skip
+def test_the_command_prints_one_line_and_exits_2(tmp_path: Path, spec: dict, line: str) -> None:
     done = subprocess.run(
-        [sys.executable, "-m", "zmpwalk.sweep", str(spec), "--out", str(tmp_path / "o")],
+        [sys.executable, "-m", "zmpwalk.sweep", str(_write(tmp_path, spec)), "--out",
+         str(tmp_path / "o")],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert done.returncode == 2
-    lines = done.stderr.strip().splitlines()
-    assert lines == ["error: vary.friction.uniform: empty range: lo must be < hi, got lo 1, hi 0.5"]
+    assert done.stderr.strip().splitlines() == [line]
     assert not (tmp_path / "o").exists()
 
 

@@ -29,8 +29,8 @@ __all__ = ["app", "main"]
 def message_of(err: ZmpwalkError) -> str:
     """The one-line message of a library error, naming the option that set the field
     (the plan's timing breaking a limit with ``--footsteps``: that file's field)."""
-    if not isinstance(err, InvalidParameter):
-        return str(err)
+    if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
+        return str(err)  # (a sweep spec's key: spec_key, not a flag of the same name)
     ctx = click.get_current_context(silent=True)
     plan = ctx.params.get("footsteps") if ctx is not None else None
     if plan is not None and isinstance(err, InvalidFootstepPlan) and err.owner is StepTiming:

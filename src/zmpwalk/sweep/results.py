@@ -85,9 +85,14 @@ class ResultsFile:
                     "out",
                     f"{self.dir} holds the results of another spec (sweep.json's digest differs): "
                     "use another folder, or remove it to start over",
+                    spec_key=False,
                 )
         elif self.path.exists():
-            raise SpecError("out", f"{self.path} exists without {MANIFEST}: not a sweep's folder")
+            raise SpecError(
+                "out",
+                f"{self.path} exists without {MANIFEST}: not a sweep's folder",
+                spec_key=False,
+            )
         else:
             _write_atomic(manifest, json.dumps(self.manifest(), indent=2) + "\n")
         self._file = open(self.path, "a+", encoding="utf-8", newline="")  # noqa: SIM115
@@ -96,7 +101,9 @@ class ResultsFile:
         except BlockingIOError:
             self._file.close()
             self._file = None
-            raise SpecError("out", f"{self.dir} is in use by another sweep") from None
+            raise SpecError(
+                "out", f"{self.dir} is in use by another sweep", spec_key=False
+            ) from None
         done = self._read_and_repair()
         self._writer = csv.writer(self._file, lineterminator="\n")
         if self._file.tell() == 0:
@@ -129,11 +136,13 @@ class ResultsFile:
         reader = csv.reader(io.StringIO(text))
         header = tuple(next(reader))
         if header != self.columns:
-            raise SpecError("out", f"{self.path}'s columns are not this spec's")
+            raise SpecError("out", f"{self.path}'s columns are not this spec's", spec_key=False)
         done = {}
         for cells in reader:
             if len(cells) != len(header):
-                raise SpecError("out", f"{self.path} holds a malformed row: {','.join(cells)}")
+                raise SpecError(
+                    "out", f"{self.path} holds a malformed row: {','.join(cells)}", spec_key=False
+                )
             row = parse_row(self.spec, dict(zip(header, cells, strict=True)))
             done[row["run"]] = row
         return done

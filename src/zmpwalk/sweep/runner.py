@@ -79,7 +79,7 @@ def run_sweep(
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
-        raise SpecError("workers", f"must be an integer >= 1, got {workers!r}")
+        raise SpecError("workers", f"must be an integer >= 1, got {workers!r}", spec_key=False)
     runs = check_runs(spec)
     check_address(address)
     serial = workers == 1 and address is None
@@ -185,26 +185,34 @@ def check_address(address: str | None, timeout: float = 5.0) -> None:
     scheme, has_scheme, rest = address.partition("://")
     if has_scheme and scheme != "ray":
         raise SpecError(
-            "address", f"must be HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}"
+            "address",
+            f"must be HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}",
+            spec_key=False,
         )
     host, sep, port = (rest if has_scheme else address).rpartition(":")
     host = host.strip("[]")  # an IPv6 literal
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise SpecError(
-            "address", f"must be HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}"
+            "address",
+            f"must be HOST:PORT, ray://HOST:PORT, auto or local, got {address!r}",
+            spec_key=False,
         )
     try:
         connection = socket.create_connection((host, int(port)), timeout=timeout)
     except OSError as err:
         reason = err.strerror or type(err).__name__
-        raise SpecError("address", f"no Ray cluster answers at {address} ({reason})") from None
+        raise SpecError(
+            "address", f"no Ray cluster answers at {address} ({reason})", spec_key=False
+        ) from None
     if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
         connection.close()  # a TLS cluster: its handshake is Ray's
         return
     with connection:
         why = _grpc_answer(connection, timeout)
     if why:
-        raise SpecError("address", f"the server at {address} is not a Ray cluster's ({why})")
+        raise SpecError(
+            "address", f"the server at {address} is not a Ray cluster's ({why})", spec_key=False
+        )
 
 
 def _serial_rows(spec: SweepSpec, pending: list[RunSpec]) -> Iterator[Row]:
@@ -225,7 +233,9 @@ def _start_ray(workers: int | None, address: str | None) -> bool:
             ray.init(address=address, **quiet)
         except (ConnectionError, RuntimeError) as err:  # a server there, not Ray's
             first = str(err).strip().splitlines()[0] if str(err).strip() else repr(err)
-            raise SpecError("address", f"Ray could not join {address}: {first}") from None
+            raise SpecError(
+                "address", f"Ray could not join {address}: {first}", spec_key=False
+            ) from None
     else:
         # Ray runs its workers at nice 15 by default: a sweep's runs are the work here
         os.environ.setdefault("RAY_worker_niceness", "0")

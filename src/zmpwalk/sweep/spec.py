@@ -52,7 +52,13 @@ MAX_RUNS = 10_000_000
 
 
 class SpecError(InvalidParameter):
-    """A sweep spec is malformed: the field is the spec key (``vary.friction``)."""
+    """A sweep spec is malformed: the field is the spec key (``vary.friction``, ``seed``);
+    ``spec_key`` False: a field of the sweep command (``out``, ``workers``, ``address``),
+    which the command line names by its flag."""
+
+    def __init__(self, field: str, message: str, spec_key: bool = True) -> None:
+        super().__init__(field, message)
+        self.spec_key = spec_key
 
 
 @dataclass(frozen=True)
