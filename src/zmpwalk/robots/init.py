@@ -253,6 +253,15 @@ def _imu(m: pin.Model) -> str | None:
     return min(found)[2] if found else None
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("zmpwalk")
+    except PackageNotFoundError:  # (a source tree on the path, not installed)
+        return "from source"
+
+
 def _ft_frame(m: pin.Model, foot: _Foot) -> str:
     on_foot = [
         f.name for f in m.frames if f.parentJoint == foot.joint and f.type == pin.FrameType.BODY
@@ -417,7 +426,8 @@ def _yaml(
     if not urdf_value.startswith("example-robot-data:"):
         urdf_value = _rel(urdf.resolve(), out)
     lines = [
-        f"# Robot description written by `zmpwalk robot init` from {urdf.name} (2026-12-16).",
+        f"# Robot description written by `zmpwalk robot init` from {urdf.name} (zmpwalk "
+        f"{_version()}).",
         "# Lengths [m], angles [rad]. Every value is an estimate from the URDF: check it with",
         "# `zmpwalk robot check` and edit what is wrong (docs/robots.md).",
     ]
