@@ -90,6 +90,39 @@ def test_a_stand_runs_as_long_as_its_plan_with_or_without_steps(tmp_path, steppi
     assert pushed["time"] == pytest.approx(0.55)
 
 
+def test_a_stand_that_steps_writes_where_its_feet_landed(tmp_path) -> None:
+    """25 N s along x at 1 s: the stand takes recovery steps. landings.csv lists them as
+    summary.json's recovery does (time, side, target) and where MuJoCo's sole stood,
+    within 2 cm of the target; sim.csv's MuJoCo soles start on the stand's footprints
+    (the plan's, 0.2 m apart about the origin) and end on the last landings."""
+    out = tmp_path / "stand"
+    args = ["stand", "--duration", "2.5", "--push-time", "1", "--push-impulse", "25"]
+    args += ["--push-direction", "x", "--no-video", "--no-report", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    steps = summary["recovery"]["recovery_steps"]
+    assert len(steps) >= 2 and "landings.csv" in summary["units"]
+    import csv
+
+    with open(out / "landings.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["recovery"] == "1"]
+    assert [(r["side"], float(r["t_land"])) for r in rows] == [
+        (s["side"], pytest.approx(s["t_land"], abs=1e-4)) for s in steps
+    ]
+    for r, s in zip(rows, steps, strict=True):
+        assert float(r["x"]) == pytest.approx(s["x"], abs=1e-6)
+        landed = np.array([float(r["x_sim"]), float(r["y_sim"])])
+        assert np.linalg.norm(landed - [s["x"], s["y"]]) < 0.02
+    names, sim = read_csv(out / "sim.csv")
+    col = {n: sim[:, names.index(n)] for n in names}
+    np.testing.assert_allclose([col["sole_left_y"][0], col["sole_right_y"][0]], [0.1, -0.1],
+                               atol=2e-3)  # fmt: skip
+    last = {r["side"]: r for r in rows}
+    for side, r in last.items():
+        assert col[f"sole_{side}_x"][-1] == pytest.approx(float(r["x_sim"]), abs=0.01)
+
+
 def test_video_when_rendering_is_available(tmp_path) -> None:
     mujoco = pytest.importorskip("mujoco")
     try:

@@ -184,6 +184,10 @@ class RecoveryReport:
     (0: it stayed inside)"""
     min_capture_point_margin: float
     """least signed distance of the estimated capture point inside the support polygon [m]"""
+    landings: tuple[Any, ...] = ()
+    """every footprint the live walker set down in the closed loop, recovery steps among
+    them: :class:`~zmpwalk.online.walker.Landing` (t_land [s], side, x, y [m], yaw [rad],
+    world)"""
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -216,6 +220,7 @@ def recovery_report(source: Any, n_ticks: int) -> RecoveryReport:
         n_feedback=w.n_feedback,
         max_capture_point_excursion=max(0.0, -least) if m.size else 0.0,
         min_capture_point_margin=least,
+        landings=tuple(w.landings),
     )
 
 

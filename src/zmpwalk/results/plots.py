@@ -47,6 +47,19 @@ def read_table(path: Path) -> Table:
 class _Figure:
     """Top view (world x-y) over x(t), y(t) and the ZMP margin m(t)."""
 
+    def landed(self, landings: list[dict[str, str]], sole: SoleShape) -> None:
+        """Footprints as MuJoCo's soles stood where the live walker set them down
+        (landings.csv rows): dashed, recovery steps in purple."""
+        for row in landings:
+            pose = np.array([float(row[a]) for a in ("x_sim", "y_sim", "yaw_sim")])
+            if not np.all(np.isfinite(pose)):
+                continue
+            colour = "purple" if row["recovery"] == "1" else "0.4"
+            self.top.add_patch(
+                Polygon(sole_corners_in_world(pose, sole), closed=True, fill=False, lw=1.0,
+                        ls="--", color=colour)
+            )  # fmt: skip
+
     def __init__(self, footsteps: list[dict[str, Any]], sole: SoleShape, title: str) -> None:
         self.fig = plt.figure(figsize=(12, 10), constrained_layout=True)
         grid = self.fig.add_gridspec(3, 2, height_ratios=[1.2, 1, 0.7])
@@ -124,6 +137,14 @@ def plot_plan(run_dir: Path, path: Path) -> Path:
     return path
 
 
+def _rows(path: Path) -> list[dict[str, str]]:
+    """A small CSV's rows (none when the file is missing or holds only its header)."""
+    if not path.is_file():
+        return []
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
 def plot_simulation(run_dir: Path, path: Path) -> Path:
     """walk.png / stand.png: reference vs measured ZMP, CoM, pushes, fall, ZMP margin."""
     summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
@@ -141,6 +162,12 @@ def plot_simulation(run_dir: Path, path: Path) -> Path:
     )
     f.curve(t, sim["com_x"], sim["com_y"], "CoM (MuJoCo)", color="tab:orange", lw=2)
     f.margin.plot(t, 1e3 * sim["zmp_margin"], color="tab:green", lw=0.8, label="measured ZMP")
+    landings = _rows(run_dir / "landings.csv")
+    if landings:
+        f.landed(landings, sole)
+        f.top.set_title(
+            f.top.get_title() + "\nlanded (MuJoCo, dashed): grey steps, purple recovery steps"
+        )
     for p in summary.get("pushes") or []:
         k = int(np.searchsorted(t, p["time"]))
         if k < len(t):

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from zmpwalk.constants import SIDES
 from zmpwalk.pattern import WalkingPattern
-from zmpwalk.results.files import write_csv
+from zmpwalk.results.files import atomic_write, write_csv
 from zmpwalk.simulation.log import SimulationLog
 
 SIM_COLUMNS = (
@@ -23,11 +26,14 @@ SIM_COLUMNS = (
     "fz_left", "fz_right",
     "tilt_left", "tilt_right",
     "zmp_margin",
+    "sole_left_x", "sole_left_y", "sole_left_yaw",
+    "sole_right_x", "sole_right_y", "sole_right_yaw",
 )  # fmt: skip
 """sim.csv: world frame, SI units. com_* is MuJoCo's true CoM, com_est_* the controller's
 estimate, zmp_* the ZMP measured by the ankle F/T sensors, cop_contact_* the centre of
 pressure of MuJoCo's contact forces, tilt_* each sole's tilt [rad], zmp_margin the
-signed distance of the measured ZMP inside the support polygon [m]."""
+signed distance of the measured ZMP inside the support polygon [m], sole_* MuJoCo's
+sole poses (x, y [m], yaw [rad])."""
 
 
 def write_sim_csv(path: Path, log: SimulationLog) -> None:
@@ -45,6 +51,9 @@ def write_sim_csv(path: Path, log: SimulationLog) -> None:
             log.normal_force,
             log.foot_tilt,
             log.inside_margin,
+            (log.soles if log.soles is not None else np.full((len(log.t), 2, 3), np.nan)).reshape(
+                len(log.t), 6
+            ),
         ]
     )
     write_csv(path, SIM_COLUMNS, data)
@@ -234,3 +243,29 @@ def standing_summary(log: SimulationLog, pushes: list[PushResponse]) -> Standing
         max_foot_tilt=float(np.nanmax(log.foot_tilt)),
         settle_time=pushes[-1].settle_time if pushes else None,
     )
+
+
+LANDING_COLUMNS = ("t_land", "side", "x", "y", "yaw", "recovery", "x_sim", "y_sim", "yaw_sim")
+"""landings.csv: the live walker's footprints as set down, with MuJoCo's sole there"""
+
+
+def write_landings_csv(path: Path, recovery: Any, log: SimulationLog) -> None:
+    """landings.csv of a live run (``recovery``: its
+    :class:`~zmpwalk.pipeline.RecoveryReport`): every footprint the walker set down (its
+    target, world), whether it was a recovery step, and MuJoCo's sole pose at that tick
+    (NaN past the end of the log)."""
+    steps = {(round(s[1], 9), s[2]) for s in recovery.steps}
+    dt = float(log.t[1] - log.t[0]) if len(log.t) > 1 else 1.0
+    rows = []
+    for ln in recovery.landings:
+        k = round((ln.t_land - float(log.t[0])) / dt)
+        sim = (
+            log.soles[k, SIDES.index(ln.side)] if log.soles is not None and k < len(log.t) else None
+        )
+        x, y, yaw = (float(v) for v in sim) if sim is not None else (math.nan,) * 3
+        rec = int((round(ln.t_land, 9), ln.side) in steps)
+        rows.append(
+            f"{ln.t_land:.4f},{ln.side},{ln.x:.6f},{ln.y:.6f},{ln.yaw:.6f},{rec},"
+            f"{x:.6f},{y:.6f},{yaw:.6f}\n"
+        )
+    atomic_write(path, lambda fh: fh.writelines([",".join(LANDING_COLUMNS) + "\n", *rows]))

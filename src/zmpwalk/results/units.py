@@ -23,11 +23,11 @@ COLUMNS: dict[str, dict[str, str]] = {
         **{f"{s}_{a}": "m: sole position" for s in ("left", "right") for a in _XYZ},
         "left_yaw": "rad: sole heading",
         "right_yaw": "rad: sole heading",
-        "phase": "text: support phase, double | left | right (the support foot)",
+        "phase": "text: support phase, double, left or right (the support foot)",
     },
     "footsteps.csv": {
         "t_land": "s: when the foot lands",
-        "side": "text: left | right",
+        "side": "text: left or right",
         "x": "m: sole centre",
         "y": "m: sole centre",
         "yaw": "rad: sole heading",
@@ -51,11 +51,30 @@ COLUMNS: dict[str, dict[str, str]] = {
         "zmp_ref_x": "m: ZMP reference",
         "zmp_ref_y": "m: ZMP reference",
         **{f"com_ref_{a}": "m: CoM reference" for a in _XYZ},
-        "fz_left": "N: ground normal force on the left foot",
-        "fz_right": "N: ground normal force on the right foot",
+        "fz_left": "N: ground normal force on the left foot, from its ankle F/T (quasi-static: "
+        "a foot in the air reads its own inertia, some 20 N)",
+        "fz_right": "N: ground normal force on the right foot, from its ankle F/T (quasi-static)",
         "tilt_left": "rad: tilt of the left sole from horizontal",
         "tilt_right": "rad: tilt of the right sole from horizontal",
         "zmp_margin": "m: signed distance of the measured ZMP inside the support polygon",
+        **{
+            f"sole_{s}_{a}": "rad: sole heading (MuJoCo)"
+            if a == "yaw"
+            else "m: sole centre (MuJoCo)"
+            for s in ("left", "right")
+            for a in ("x", "y", "yaw")
+        },
+    },
+    "landings.csv": {
+        "t_land": "s: when the live walker set the foot down",
+        "side": "text: left or right",
+        "x": "m: the walker's landing target, sole centre",
+        "y": "m: the walker's landing target, sole centre",
+        "yaw": "rad: the walker's landing target, sole heading",
+        "recovery": "1: a recovery step (0: a step of the walk or stand)",
+        "x_sim": "m: MuJoCo's sole centre at t_land",
+        "y_sim": "m: MuJoCo's sole centre at t_land",
+        "yaw_sim": "rad: MuJoCo's sole heading at t_land",
     },
 }
 

@@ -293,6 +293,7 @@ def simulate_source(
     wall = time.perf_counter() - start - render_time  # rendering is not the closed loop
     n = len(rows)
     arrays = {name: np.array([getattr(r, name) for r in rows]) for name in _RECORDED}
+    soles = np.array([[r.feet[s] for s in SIDES] for r in rows])
     com_ref = arrays.pop("com_ref")
     last = rows[-1]
     return SimulationLog(
@@ -305,6 +306,7 @@ def simulate_source(
         pushes=tuple(pushes),
         sensors=loop.sensor_config,
         gains=loop.controller.stabilizer.gains,
+        soles=soles,
         **arrays,
     )
 

@@ -88,6 +88,8 @@ class SimulationLog:
     gains: Any = None
     """the :class:`~zmpwalk.balance.stabilizer.StabilizerGains` the stabilizer applied (the
     configured ones, k_p lowered for a measurement delay)"""
+    soles: np.ndarray | None = None
+    """MuJoCo's sole poses (x [m], y [m], yaw [rad]) in world, (K, 2, 3), rows left, right"""
 
     @property
     def real_time_factor(self) -> float:
