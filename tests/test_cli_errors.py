@@ -218,7 +218,7 @@ def test_ctrl_c_mid_run_leaves_no_result(tmp_path, sig) -> None:
     time.sleep(1.0)  # well inside the closed loop (30 steps: ~3 s at ~10x real time)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode != 0
+    assert proc.returncode == 128 + sig  # (the shell's convention: 130, 143)
     assert "Traceback" not in err
     assert not out.exists() or not list(out.iterdir())  # no staging folder left either
 
@@ -288,6 +288,13 @@ def test_options_the_walk_would_not_use_are_refused(tmp_path, args, words) -> No
     the step generator's with a footsteps file or an online walk) is refused, not ignored."""
     out = tmp_path / "o"
     assert_refused(zmpwalk("plan", *args, "--out", str(out)), *words)
+    assert not out.exists()
+
+
+def test_a_video_format_without_a_video_is_refused(tmp_path) -> None:
+    out = tmp_path / "o"
+    args = ["stand", "--duration", "0.3", "--no-video", "--video-format", "gif", "--out"]
+    assert_refused(zmpwalk(*args, str(out)), "--video-format: sets the video's format")
     assert not out.exists()
 
 

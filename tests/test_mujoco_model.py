@@ -27,6 +27,7 @@ def mj(bundled):
         ({"kp": 0.0}, "kp"),
         ({"kd": -1.0}, "kd"),
         ({"friction": math.nan}, "friction"),
+        ({"friction": 20.0}, "friction"),  # (the bundled robot falls standing at 20)
         ({"timestep": 0.0}, "timestep"),
         ({"armature": -0.01}, "armature"),
         ({"sole_thickness": 0.0}, "sole_thickness"),

@@ -184,12 +184,12 @@ BAD = [
     (
         {"vary": {"friction": {"uniform": [0.0, 0.5]}}},
         "vary.friction",
-        "uniform lo 0: must be > 0, got 0",
+        "uniform lo 0: must be in (0, 5], got 0",
     ),
     (
         {"vary": {"friction": {"normal": [0.5, 0.2]}}},
         "vary.friction",
-        "normal mean - 3 sd -0.1: must be > 0",
+        "normal mean - 3 sd -0.1: must be in (0, 5]",
     ),
     ({"vary": {"friction": {"normal": [0.5, 0]}}}, "vary.friction.normal", "sd must be > 0"),
     (

@@ -71,7 +71,12 @@ for _command in (
     app.add_command(_command)
 
 
+_EXIT = {"aborted": 130}
+"""the exit code of an interrupted run: 128 + the signal (SIGINT 2; SIGTERM 15)"""
+
+
 def _terminated(signum: int, frame: Any) -> None:
+    _EXIT["aborted"] = 128 + signum
     raise KeyboardInterrupt  # the cleanup of Ctrl-C: the staged results are removed
 
 
@@ -84,7 +89,7 @@ def main() -> None:
         app.main(prog_name="zmpwalk", standalone_mode=False)
     except click.exceptions.Abort:
         err_console.print("aborted: no result written")
-        raise SystemExit(130) from None
+        raise SystemExit(_EXIT["aborted"]) from None
     except click.UsageError as err:
         err_console.print(f"[bold red]error:[/] {escape(err.format_message())}")
         raise SystemExit(2) from None

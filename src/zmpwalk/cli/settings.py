@@ -144,7 +144,7 @@ report_option = option(
 
 video_format_option = option(
     "--video-format", "video_format", group="output", type=click.Choice(["mp4", "gif"]),
-    default="mp4", show_default=True,
+    default="mp4", show_default=True, sets=("video_format",),
     help="walk.mp4 (H.264; a GIF when no encoder is installed) or walk.gif",
 )  # fmt: skip
 
@@ -395,6 +395,10 @@ def run_settings(
     --dance, None for a command without arm motion; settings the run would not use, set
     by the ``user``, refused."""
     _refuse_unused_gains(values, dance, user)
+    if user.is_set("video_format") and values.get("video") is False:
+        raise InvalidParameter(
+            "video_format", "sets the video's format, off with --no-video: drop one of the two"
+        )
     controller = ControllerConfig(
         stabilizer=values["stabilizer"],
         gains=StabilizerGains(**values.of(StabilizerGains, STABILIZER)),
