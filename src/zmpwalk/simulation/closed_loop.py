@@ -301,7 +301,7 @@ def simulate_source(
         com_ref=np.column_stack([com_ref, np.full(n, source.com_height)]),
         inside_margin=np.array([r.margin for r in rows]),
         fell=last.fell,
-        fall_time=last.t if last.fell else None,
+        fall_time=float(source.t[n - 1]) if last.fell else None,  # (the tick's time, as t)
         wall_time=wall,
         pushes=tuple(pushes),
         sensors=loop.sensor_config,
