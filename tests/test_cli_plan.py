@@ -99,7 +99,11 @@ def test_plan_from_file_and_mpc(tmp_path) -> None:
         (["--dt", "0"], "dt"),
         (["--dt", "nan"], "dt"),
         (["--com-height", "inf"], "com-height"),
-        (["--step-length", "0.9"], "max_step_length"),
+        (
+            ["--step-length", "0.9"],
+            "--step-length: footsteps[2] of the generated walk: step length",
+        ),
+        (["--turn", "80"], "--turn: footsteps[2] of the generated walk: step width 0.092 m"),
         (["--footsteps", "/no/such/file.yaml"], "footsteps file"),
         (["--controller", "mpc", "--nc", "400"], "--nc: must be <= Np"),
         (["--controller", "mpc", "--np", "300"], "--nc: must be <= Np = 300, got 320 (its default"),

@@ -18,7 +18,7 @@ from rich.markup import escape
 
 from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
-from zmpwalk.cli.options import flag_of
+from zmpwalk.cli.options import flag_of, given
 from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, ZmpwalkError
 from zmpwalk.footsteps import StepTiming
 from zmpwalk.sweep.command import sweep as sweep_command
@@ -35,7 +35,23 @@ def message_of(err: ZmpwalkError) -> str:
     plan = ctx.params.get("footsteps") if ctx is not None else None
     if plan is not None and isinstance(err, InvalidFootstepPlan) and err.owner is StepTiming:
         return f"{plan}: timing.{err.field}: {err.message}"
+    if plan is None and isinstance(err, InvalidFootstepPlan) and err.field.startswith("footsteps["):
+        flag = _generator_flag(err.message)
+        if flag is not None:  # a generated step: the option that sized it
+            return f"{flag}: {err.field} of the generated walk: {err.message}"
     return f"{flag_of(err)}: {err.message}"
+
+
+def _generator_flag(message: str) -> str | None:
+    """The option of the step generator that set the quantity a plan's limit names."""
+    for quantity, dests in (
+        ("step length", ("step_length",)),
+        ("step width", ("step_width", "turn")),
+    ):
+        if message.startswith(quantity):
+            set_ = [d for d in dests if given(d)]
+            return " / ".join(f"--{d.replace('_', '-')}" for d in (set_ or dests[:1]))
+    return None
 
 
 def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
