@@ -254,6 +254,11 @@ BAD = [
         "sets the arm motion: add dance: true",
     ),
     (
+        {"vary": {"imu_noise": {"uniform": [0.0, 50.0]}}},
+        "vary.imu_noise",
+        "uniform middle 25: must be in [0, 20]",  # (the value tried, named as such)
+    ),
+    (
         {"run": "walk", "options": {"steps": 2}, "vary": {"stepping": {"values": [True, False]}}},
         "vary.stepping",
         "a walk of footsteps follows its plan: drop stepping: true",

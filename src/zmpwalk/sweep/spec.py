@@ -106,6 +106,12 @@ class Distribution:
             return 0.5 * (self.args[0] + self.args[1])
         return self.args[0]
 
+    def representative_label(self) -> str:
+        """What :meth:`representative` is, for messages."""
+        return {"uniform": "uniform middle", "normal": "normal mean"}.get(
+            self.kind, f"{self.kind} value"
+        )
+
     def to_data(self) -> dict[str, list[Any]]:
         return {self.kind: list(self.args)}
 
@@ -365,7 +371,16 @@ def check_runs(
     """
     desc = robot or load_description(spec.robot)
     base = {**spec.options, **{k: d.representative() for k, d in spec.vary.items()}}
-    _build(spec, base, desc, lambda key: _where(spec, key), "", user=_set_by(spec))
+    try:
+        _build(spec, base, desc, lambda key: _where(spec, key), "", user=_set_by(spec))
+    except SpecError as err:  # at a varied key: say which of its values, not a bare number
+        name = err.field.removeprefix("vary.")
+        if not err.field.startswith("vary.") or name not in spec.vary:
+            raise
+        dist = spec.vary[name]
+        raise SpecError(
+            err.field, f"{dist.representative_label()} {_text(base[name])}: {err.message}"
+        ) from None
     for name, dist in spec.vary.items():
         for what, value in dist.extremes():
             _build(
