@@ -194,7 +194,7 @@ def stand(
 
     check_out_dir(out_dir)
     if not duration > 0 or duration != duration:
-        raise InvalidParameter("duration", f"must be > 0 s, got {duration!r}")
+        raise InvalidParameter("duration", f"must be > 0 [s], got {duration:g}")
     robot = _load_robot(robot_name)
     footstep_plan = standing_plan(values["step_width"] or robot.description.step_width, duration)
     cfg = cli_settings.pattern_config(values, "preview", robot.description)
