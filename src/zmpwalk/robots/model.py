@@ -35,7 +35,7 @@ def _as_slice(idx: list[int]) -> np.ndarray | slice:
     return np.array(idx)
 
 
-def _names_hint(names: list[str], wanted: str = "", limit: int = 40) -> str:
+def _names_hint(names: list[str], wanted: str = "", limit: int = 12) -> str:
     """The names, the nearest first ("did you mean"), cut after ``limit``."""
     import difflib
 
