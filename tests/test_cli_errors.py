@@ -291,6 +291,13 @@ def test_options_the_walk_would_not_use_are_refused(tmp_path, args, words) -> No
     assert not out.exists()
 
 
+def test_a_robot_description_that_is_not_yaml_is_one_line(tmp_path) -> None:
+    robot = tmp_path / "robot.yaml"
+    robot.write_text("name: x\nurdf: [1\n")
+    proc = zmpwalk("walk", "--robot", str(robot), "--out", str(tmp_path / "o"))
+    assert_refused(proc, "is not valid YAML (line 3, column 1: expected ',' or ']'")
+
+
 def test_a_video_format_without_a_video_is_refused(tmp_path) -> None:
     out = tmp_path / "o"
     args = ["stand", "--duration", "0.3", "--no-video", "--video-format", "gif", "--out"]

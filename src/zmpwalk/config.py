@@ -191,6 +191,17 @@ class Config:
 _YAML11_EXPONENT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 
+def yaml_problem(err: Exception) -> str:
+    """A YAML (or JSON) parse error in one line: where and what (``line 2, column 7:
+    expected ',' or ']'``), for messages about users' files."""
+    mark = getattr(err, "problem_mark", None)
+    problem = getattr(err, "problem", None)
+    if mark is not None:
+        return f"line {mark.line + 1}, column {mark.column + 1}: {problem or type(err).__name__}"
+    text = str(err).splitlines()
+    return text[0] if text and text[0] else type(err).__name__
+
+
 def yaml_number(value: Any) -> Any:
     """``value``, or the float of a string YAML 1.1 left unparsed: an exponent without a
     dot (``1e9``, ``5e-3``; PyYAML's safe loader reads those as strings)."""

@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from zmpwalk.config import yaml_number
+from zmpwalk.config import yaml_number, yaml_problem
 from zmpwalk.exceptions import InvalidParameter, PlanFileError
 from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, StepTiming
 
@@ -47,8 +47,9 @@ def load_plan(path: str | Path) -> FootstepPlan:
     try:
         data = json.loads(text) if p.suffix.lower() == ".json" else yaml.safe_load(text)
     except (ValueError, yaml.YAMLError) as err:  # ValueError: JSON, or a 5000-digit integer
-        first = str(err).splitlines()[0] if str(err) else type(err).__name__
-        raise PlanFileError(f"footsteps file: {p} is not valid YAML/JSON ({first})") from err
+        raise PlanFileError(
+            f"footsteps file: {p} is not valid YAML/JSON ({yaml_problem(err)})"
+        ) from err
     return plan_from_dict(data, source=str(p))
 
 

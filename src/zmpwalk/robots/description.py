@@ -44,7 +44,7 @@ from typing import Any, Literal
 
 import yaml
 
-from zmpwalk.config import yaml_number
+from zmpwalk.config import yaml_number, yaml_problem
 from zmpwalk.exceptions import InvalidParameter, RobotDescriptionError
 from zmpwalk.footsteps.footstep import SoleShape, StepLimits
 
@@ -230,7 +230,7 @@ def load_description(path: str | Path) -> RobotDescription:
             f"robot: {p} is not a UTF-8 text file (byte {err.start}); give a description YAML"
         ) from err
     except yaml.YAMLError as err:
-        raise RobotDescriptionError(f"robot: {p} is not valid YAML ({err})") from err
+        raise RobotDescriptionError(f"robot: {p} is not valid YAML ({yaml_problem(err)})") from err
     if not isinstance(data, dict):
         raise RobotDescriptionError(f"robot: {p} must hold a mapping")
     where = p.name

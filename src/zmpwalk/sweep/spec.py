@@ -32,6 +32,7 @@ import numpy as np
 import yaml
 
 from zmpwalk.cli.options import SetBy
+from zmpwalk.config import yaml_problem
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.robots.description import RobotDescription, load_description
 from zmpwalk.sweep.parameters import (
@@ -226,9 +227,7 @@ def load_spec(path: str | Path) -> SweepSpec:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise SpecError("spec", f"{p} is not valid YAML{where}") from None
+        raise SpecError("spec", f"{p} is not valid YAML ({yaml_problem(err)})") from None
     return parse_spec(data)
 
 
