@@ -103,6 +103,13 @@ def test_a_stand_that_steps_writes_where_its_feet_landed(tmp_path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     steps = summary["recovery"]["recovery_steps"]
     assert len(steps) >= 2 and "landings.csv" in summary["units"]
+    for path in summary["units"]["summary.json"]:  # each figure with a unit is in the summary
+        nodes = [summary]
+        for key in path.split("."):
+            nodes = [n[key.removesuffix("[]")] for n in nodes]
+            if key.endswith("[]"):
+                nodes = [e for n in nodes for e in n]
+        assert nodes, path
     import csv
 
     with open(out / "landings.csv", newline="") as fh:

@@ -79,6 +79,41 @@ COLUMNS: dict[str, dict[str, str]] = {
 }
 
 
+RUN_SUMMARY: dict[str, str] = {
+    "simulation.fall_time": "s: the tick the robot fell at (null: it did not)",
+    "simulation.duration": "s: simulated time",
+    "simulation.distance_walked": "m: horizontal distance of MuJoCo's CoM, start to end",
+    "simulation.planned_distance": "m: the same of the planned CoM",
+    "simulation.distance_ratio": "1: distance_walked / planned_distance",
+    "simulation.zmp_inside_support_share": "1: share of the ticks with the measured ZMP "
+    "inside the support polygon",
+    "simulation.min_zmp_margin": "m: least signed distance of the measured ZMP inside it",
+    "simulation.estimator.com_error_rms": "m: the CoM estimate against MuJoCo's",
+    "simulation.estimator.zmp_vs_contact_cop_rms": "m: the F/T ZMP against MuJoCo's contact CoP",
+    "simulation.max_foot_tilt": "rad: largest tilt of a sole from horizontal",
+    "simulation.real_time_factor": "1: simulated over wall-clock time",
+    "simulation.wall_time": "s: wall-clock time of the closed loop",
+    "simulation.pushes[].time": "s: start of the push",
+    "simulation.pushes[].impulse": "N s",
+    "simulation.pushes[].duration": "s",
+    "simulation.pushes[].peak_zmp_excursion": "m: largest |measured ZMP - reference| after it",
+    "simulation.pushes[].peak_com_deviation": "m: largest CoM distance from its reference",
+    "simulation.pushes[].max_foot_tilt": "rad",
+    "simulation.pushes[].settle_time": "s: from the push until the ZMP error stays small",
+    "recovery.recovery_steps[].t_trigger": "s: when the recovery started",
+    "recovery.recovery_steps[].t_land": "s: when the step landed",
+    "recovery.recovery_steps[].x": "m: landing target, sole centre",
+    "recovery.recovery_steps[].y": "m: landing target, sole centre",
+    "recovery.recovery_steps[].yaw": "rad: landing target, sole heading",
+    "recovery.triggers[].t": "s",
+    "recovery.max_capture_point_excursion": "m: largest distance of the estimated capture "
+    "point outside the support polygon",
+    "recovery.min_capture_point_margin": "m: least signed distance of it inside",
+}
+"""summary.json's figures of a walk or stand, by dotted path ([] : each list entry)"""
+
+
 def units_block(files: Iterable[str]) -> dict[str, dict[str, str]]:
-    """The column table of ``files`` (names of result CSVs), for summary.json."""
-    return {name: COLUMNS[name] for name in files}
+    """The column table of ``files`` (names of result CSVs, or ``summary.json`` for a
+    walk's or stand's own figures), for summary.json."""
+    return {name: RUN_SUMMARY if name == "summary.json" else COLUMNS[name] for name in files}
