@@ -112,6 +112,10 @@ def report_simulation(summary: dict[str, Any]) -> None:
     )
     if summary.get("online"):
         report_online(summary["online"])
+    steps = (summary.get("recovery") or {}).get("recovery_steps") or []
+    if steps:
+        landed = ", ".join(f"{r['side']} at {r['t_land']:.2f} s" for r in steps)
+        out_console.print(f"  {len(steps)} recovery steps: {landed} (landings.csv)")
     for push in s["pushes"]:
         out_console.print("  " + _push_line(push, summary["command"]))
     if summary.get("video_note"):

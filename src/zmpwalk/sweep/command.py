@@ -53,5 +53,5 @@ def sweep(
         f"median ZMP error RMS {zmp_text}"
         + (f"; {s['errors']} runs failed (see the error column)" if s["errors"] else "")
     )
-    for name in ("results.csv", "summary.json", *s.get("figures", [])):
+    for name in ("sweep.json", "results.csv", "summary.json", *s.get("figures", [])):
         out_console.print(f"  wrote {escape(str(Path(out_dir) / name))}")
