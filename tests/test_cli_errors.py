@@ -315,6 +315,11 @@ def test_recovery_steps_asked_of_a_footstep_walk_are_refused(tmp_path) -> None:
     args = ["walk", "--steps", "1", "--no-stepping", "--no-video", "--no-report", "--out"]
     result = CliRunner().invoke(app, [*args, str(out)])
     assert result.exit_code == 0, result.output
+    two = tmp_path / "two.yaml"  # two footprints: a stand, which the live walker runs
+    two.write_text("footsteps:\n  - {side: left, x: 0, y: 0.1}\n  - {side: right, x: 0, y: -0.1}\n")
+    args = ["walk", "--footsteps", str(two), "--stepping", "--no-video", "--no-report", "--out"]
+    result = CliRunner().invoke(app, [*args, str(tmp_path / "two")])
+    assert result.exit_code == 0, result.output
 
 
 def test_the_options_an_online_walk_uses_are_accepted(tmp_path) -> None:
@@ -429,7 +434,7 @@ def test_plot_and_report_refuse_a_damaged_run_folder_in_one_line(tmp_path) -> No
     run = tmp_path / "run"
     proc = zmpwalk("walk", "--steps", "1", "--no-video", "--no-report", "--out", str(run))
     assert proc.returncode == 0, proc.stderr
-    cases = {"no sim": "holds no sim.csv", "text cell": "sim.csv: could not convert string"}
+    cases = {"no sim": "holds no sim.csv", "text cell": "sim.csv: line 4, column t: 'abc' is not"}
     for name in cases:
         shutil.copytree(run, tmp_path / name)
     (tmp_path / "no sim" / "sim.csv").unlink()

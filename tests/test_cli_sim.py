@@ -125,9 +125,31 @@ def test_a_stand_that_steps_writes_where_its_feet_landed(tmp_path) -> None:
     col = {n: sim[:, names.index(n)] for n in names}
     np.testing.assert_allclose([col["sole_left_y"][0], col["sole_right_y"][0]], [0.1, -0.1],
                                atol=2e-3)  # fmt: skip
-    last = {r["side"]: r for r in rows}
-    for side, r in last.items():
-        assert col[f"sole_{side}_x"][-1] == pytest.approx(float(r["x_sim"]), abs=0.01)
+    for r in rows:  # MuJoCo's sole at the tick of the landing, as sim.csv has it
+        k = int(np.argmin(np.abs(col["t"] - float(r["t_land"]))))
+        assert col["t"][k] == pytest.approx(float(r["t_land"]), abs=1e-6)
+        for a in ("x", "y", "yaw"):
+            assert float(r[f"{a}_sim"]) == pytest.approx(col[f"sole_{r['side']}_{a}"][k], abs=2e-6)
+
+
+def test_an_online_walk_pushed_marks_its_recovery_steps_among_its_landings(tmp_path) -> None:
+    """25 N s along x early in a single support of a 0.2 m/s walk: landings.csv holds the
+    walk's steps (recovery 0) and the recovery steps (1), these as summary.json lists them."""
+    out = tmp_path / "walk"
+    args = ["walk", "--velocity", "0.2,0,0", "--duration", "5", "--push-time", "3.1"]
+    args += ["--push-impulse", "25", "--push-direction", "x", "--no-video", "--no-report"]
+    result = CliRunner().invoke(app, [*args, "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    import csv
+
+    with open(out / "landings.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    steps = json.loads((out / "summary.json").read_text())["recovery"]["recovery_steps"]
+    assert steps and {r["recovery"] for r in rows} == {"0", "1"}
+    marked = [(r["side"], round(float(r["t_land"]), 4)) for r in rows if r["recovery"] == "1"]
+    assert marked == [(s["side"], round(s["t_land"], 4)) for s in steps]
+    times = [float(r["t_land"]) for r in rows]
+    assert times == sorted(times)
 
 
 def test_video_when_rendering_is_available(tmp_path) -> None:

@@ -27,7 +27,7 @@ def mj(bundled):
         ({"kp": 0.0}, "kp"),
         ({"kd": -1.0}, "kd"),
         ({"friction": math.nan}, "friction"),
-        ({"friction": 20.0}, "friction"),  # (the bundled robot falls standing at 20)
+        ({"friction": 5.01}, "friction"),  # (<= 5; the bundled robot falls standing at 20)
         ({"timestep": 0.0}, "timestep"),
         ({"armature": -0.01}, "armature"),
         ({"sole_thickness": 0.0}, "sole_thickness"),
@@ -38,6 +38,7 @@ def test_config_is_checked_when_built(changes, field) -> None:
     with pytest.raises(InvalidParameter) as err:
         SimulationConfig(**changes)
     assert field in str(err.value)
+    assert SimulationConfig(friction=5.0).friction == 5.0  # the bound itself holds
 
 
 def test_config_fields_carry_units_and_the_tuned_ones_are_on_the_command_line() -> None:

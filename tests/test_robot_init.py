@@ -231,6 +231,9 @@ def test_init_on_the_bundled_urdf_finds_its_soles_legs_and_arms(tmp_path: Path) 
     """The footprint of the foot box gives the sole the URDF places by hand (pinocchio FK)."""
     result = write_description(URDF, tmp_path / "bundled.yaml")
     assert result.description is not None and not result.notes
+    import zmpwalk
+
+    assert f"(zmpwalk {zmpwalk.__version__})." in result.text.splitlines()[0]  # who wrote it
     data = yaml.safe_load((tmp_path / "bundled.yaml").read_text())
     assert data["soles"]["left"]["parent"] == "left_foot"
     made = RobotModel(load_description(tmp_path / "bundled.yaml"))

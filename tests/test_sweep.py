@@ -263,6 +263,20 @@ BAD = [
         "vary.stepping",
         "a walk of footsteps follows its plan: drop stepping: true",
     ),
+    (
+        {"run": "walk", "options": {"steps": 2}, "vary": {"stepping": {"choice": [False, True]}}},
+        "vary.stepping",
+        "a walk of footsteps follows its plan",  # (whatever the order of the values)
+    ),
+    (
+        {
+            "run": "walk",
+            "options": {"steps": 2, "stepping": True},
+            "vary": {"stabilizer": {"values": [True, False]}},
+        },
+        "options.stepping",
+        "a walk of footsteps follows its plan",  # (a varied switch does not use it)
+    ),
 ]
 
 

@@ -340,7 +340,7 @@ def server_options(command: Any) -> Any:
 @option("--no-browser", group="output", is_flag=True, help="do not open a browser (servers)")
 def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
     """Replay a run in a browser 3D viewer (viser); prints its URL, serves until Ctrl-C."""
-    _check_run_dir(run_dir)
+    _check_run_dir(run_dir, needs_sim=False)
     try:
         from zmpwalk.viewer.replay import serve_replay
     except ImportError as err:
@@ -354,8 +354,10 @@ def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
     viewer.wait()
 
 
-def _check_run_dir(run_dir: Path) -> None:
-    """Refuse a folder that is not one run's results (a sweep's, a damaged one) in one line."""
+def _check_run_dir(run_dir: Path, needs_sim: bool = True) -> None:
+    """Refuse a folder that is not one run's results (a sweep's, a damaged one) in one line;
+    ``needs_sim``: a simulated run's sim.csv too (the figures draw it; a replay can go
+    without)."""
     import json
 
     from zmpwalk.exceptions import InvalidParameter
@@ -375,7 +377,7 @@ def _check_run_dir(run_dir: Path) -> None:
         ) from None
     if not isinstance(summary, dict):
         raise InvalidParameter("run_dir", f"{run_dir}/summary.json does not hold a run's summary")
-    if "simulation" in summary and not (run_dir / "sim.csv").is_file():
+    if needs_sim and "simulation" in summary and not (run_dir / "sim.csv").is_file():
         raise InvalidParameter(
             "run_dir",
             f"{run_dir} holds no sim.csv, the log of the simulation its summary.json records",
@@ -384,7 +386,8 @@ def _check_run_dir(run_dir: Path) -> None:
 
 @contextlib.contextmanager
 def _reading(run_dir: Path) -> Iterator[None]:
-    """A summary.json without a key the figures need is a damaged run folder: one line."""
+    """A summary.json without an entry the figures read is a damaged run folder: one line
+    (a CSV's missing column or bad cell is a ResultFileError of its own)."""
     from zmpwalk.exceptions import ResultFileError
 
     try:
@@ -392,10 +395,6 @@ def _reading(run_dir: Path) -> Iterator[None]:
     except KeyError as err:
         raise ResultFileError(
             f"{run_dir}/summary.json: no {err} entry (not a whole zmpwalk summary)"
-        ) from None
-    except TypeError as err:
-        raise ResultFileError(
-            f"{run_dir}/summary.json: an entry of the wrong type ({err})"
         ) from None
 
 

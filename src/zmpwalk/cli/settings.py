@@ -239,14 +239,16 @@ def refuse_ignored(
         )
     refuse_other_trackers(controller, online)
     ctx = click.get_current_context(silent=True)
-    refuse_unused_stepping(online, ctx.params.get("stepping") if ctx is not None else None)
+    live = isinstance(source, OnlineWalk) or len(source.footsteps) == 2  # (2: a stand)
+    refuse_unused_stepping(live, ctx.params.get("stepping") if ctx is not None else None)
 
 
-def refuse_unused_stepping(online: bool, stepping: object, user: SetBy = COMMAND_LINE) -> None:
+def refuse_unused_stepping(live: bool, stepping: object, user: SetBy = COMMAND_LINE) -> None:
     """Recovery steps asked for (``stepping`` true, set by the ``user``) on a walk of a
-    footstep plan, refused: the live walker takes them (a stand, an online walk); a
-    plan's walk follows its plan (``stepping`` false holds there: the ankle alone)."""
-    if not online and user.is_set("stepping") and stepping is not False:
+    footstep plan, refused: the ``live`` walker takes them (a stand, a plan of two
+    footprints, an online walk); a plan's walk follows its plan (``stepping`` false
+    holds there: the ankle alone)."""
+    if not live and user.is_set("stepping") and stepping is not False:
         raise InvalidParameter(
             "stepping",
             "recovery steps are the live walker's (stand, walk --velocity or --commands); "

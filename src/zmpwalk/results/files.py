@@ -7,6 +7,7 @@ half-written result behind.
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import tempfile
@@ -56,24 +57,56 @@ def write_csv(
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     """Read a numeric CSV written by :func:`write_csv` (text columns dropped).
 
-    A column is numeric when its first row parses as a number; the table is then
-    read by numpy's C parser, column by column of those. A table that does not
-    parse (a text cell in a numeric column, ragged rows, no rows) raises
-    :class:`~zmpwalk.exceptions.ResultFileError` naming the file.
+    A column is numeric when its first row parses as a number (or its second does:
+    the first then holds a bad cell); the table is then read by numpy's C parser,
+    column by column of those. A table that does not parse (a text cell in a numeric
+    column, a short row, no rows) raises :class:`~zmpwalk.exceptions.ResultFileError`
+    naming the file, the line and the column.
     """
     from zmpwalk.exceptions import ResultFileError
 
     with open(path, encoding="utf-8") as fh:
         header = fh.readline().strip().split(",")
         first = fh.readline().strip().split(",")
+        second = fh.readline().strip().split(",")
     keep = [j for j, value in enumerate(first) if _is_number(value)]
     if not keep:
         raise ResultFileError(f"{path}: no row of numbers under its header")
+    for j, value in enumerate(first):
+        if j not in keep and j < len(second) and _is_number(second[j]):
+            raise ResultFileError(f"{path}: line 2, column {header[j]}: {value!r} is not a number")
     try:
         data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=keep, ndmin=2)
-    except ValueError as err:
-        raise ResultFileError(f"{path}: {str(err).strip().rstrip('.')}") from None
+    except ValueError:
+        raise ResultFileError(_bad_cell(path, header, keep)) from None
     return [header[j] for j in keep], data
+
+
+def _bad_cell(path: Path, header: list[str], numeric: list[int]) -> str:
+    """Where a CSV that numpy could not read breaks: the first short row or text cell."""
+    with open(path, encoding="utf-8", newline="") as fh:
+        for n, row in enumerate(csv.reader(fh), start=1):
+            if n == 1:
+                continue
+            if len(row) < len(header):
+                return f"{path}: line {n} has {len(row)} cells, its header {len(header)}"
+            for j in numeric:
+                if not _is_number(row[j]):
+                    return f"{path}: line {n}, column {header[j]}: {row[j]!r} is not a number"
+    return f"{path}: does not parse as a table of numbers"
+
+
+class Columns(dict[str, np.ndarray]):
+    """A result CSV's columns by name; a missing column is a damaged file (one line)."""
+
+    def __init__(self, path: Path, columns: dict[str, np.ndarray]) -> None:
+        super().__init__(columns)
+        self.path = path
+
+    def __missing__(self, name: str) -> np.ndarray:
+        from zmpwalk.exceptions import ResultFileError
+
+        raise ResultFileError(f"{self.path}: no {name} column")
 
 
 def _is_number(text: str) -> bool:

@@ -26,7 +26,7 @@ from zmpwalk.reference.support_polygon import (
     sole_corners_in_world,
     support_polygon,
 )
-from zmpwalk.results.files import read_csv
+from zmpwalk.results.files import Columns, read_csv
 from zmpwalk.simulation.log import DIRECTIONS
 
 Table = dict[str, np.ndarray]
@@ -35,7 +35,7 @@ Table = dict[str, np.ndarray]
 def read_table(path: Path) -> Table:
     """A result CSV as columns by name (numbers as float arrays, text as str arrays)."""
     names, data = read_csv(path)
-    table: Table = {n: data[:, j] for j, n in enumerate(names)}
+    table: Table = Columns(path, {n: data[:, j] for j, n in enumerate(names)})
     with open(path, encoding="utf-8", newline="") as fh:
         rows = list(csv.reader(fh))
     for j, name in enumerate(rows[0]):
@@ -47,11 +47,11 @@ def read_table(path: Path) -> Table:
 class _Figure:
     """Top view (world x-y) over x(t), y(t) and the ZMP margin m(t)."""
 
-    def landed(self, landings: list[dict[str, str]], sole: SoleShape) -> None:
+    def landed(self, landings: list[dict[str, Any]], sole: SoleShape) -> None:
         """Footprints as MuJoCo's soles stood where the live walker set them down
         (landings.csv rows): dashed, recovery steps in purple."""
         for row in landings:
-            pose = np.array([float(row[a]) for a in ("x_sim", "y_sim", "yaw_sim")])
+            pose = np.array([row[a] for a in ("x_sim", "y_sim", "yaw_sim")])
             if not np.all(np.isfinite(pose)):
                 continue
             colour = "purple" if row["recovery"] == "1" else "0.4"
@@ -137,12 +137,24 @@ def plot_plan(run_dir: Path, path: Path) -> Path:
     return path
 
 
-def _rows(path: Path) -> list[dict[str, str]]:
-    """A small CSV's rows (none when the file is missing or holds only its header)."""
+def _landings(path: Path) -> list[dict[str, Any]]:
+    """landings.csv's rows, its poses as floats (none when the file is missing or holds
+    only its header); a cell that is no number is one line naming it."""
     if not path.is_file():
         return []
+    from zmpwalk.exceptions import ResultFileError
+
     with open(path, newline="", encoding="utf-8") as fh:
-        return list(csv.DictReader(fh))
+        rows: list[dict[str, Any]] = list(csv.DictReader(fh))
+    for n, row in enumerate(rows, start=2):
+        for a in ("x_sim", "y_sim", "yaw_sim"):
+            try:
+                row[a] = float(row[a])
+            except (KeyError, TypeError, ValueError):
+                raise ResultFileError(
+                    f"{path}: line {n}, column {a}: {row.get(a)!r} is not a number"
+                ) from None
+    return rows
 
 
 def plot_simulation(run_dir: Path, path: Path) -> Path:
@@ -162,12 +174,12 @@ def plot_simulation(run_dir: Path, path: Path) -> Path:
     )
     f.curve(t, sim["com_x"], sim["com_y"], "CoM (MuJoCo)", color="tab:orange", lw=2)
     f.margin.plot(t, 1e3 * sim["zmp_margin"], color="tab:green", lw=0.8, label="measured ZMP")
-    landings = _rows(run_dir / "landings.csv")
+    landings = _landings(run_dir / "landings.csv")
     if landings:
         f.landed(landings, sole)
-        f.top.set_title(
-            f.top.get_title() + "\nlanded (MuJoCo, dashed): grey steps, purple recovery steps"
-        )
+        kinds = {r["recovery"] for r in landings}
+        drawn = [t for k, t in (("0", "grey steps"), ("1", "purple recovery steps")) if k in kinds]
+        f.top.set_title(f.top.get_title() + f"\nlanded (MuJoCo, dashed): {', '.join(drawn)}")
     for p in summary.get("pushes") or []:
         k = int(np.searchsorted(t, p["time"]))
         if k < len(t):

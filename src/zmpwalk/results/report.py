@@ -298,7 +298,7 @@ def _media(run_dir: Path) -> dict[str, str]:
         media["mp4"] = _data_uri(run_dir / "walk.mp4", "video/mp4")
     if (run_dir / "walk.gif").is_file():
         media["gif"] = _data_uri(run_dir / "walk.gif", "image/gif")
-    for name in ("walk.png", "plan.png"):
+    for name in ("walk.png", "stand.png", "plan.png"):
         if (run_dir / name).is_file():
             media[name] = _data_uri(run_dir / name, "image/png")
     return media
@@ -332,7 +332,7 @@ def report_html(run_dir: str | Path, fps: float = 25.0, name: str | None = None)
         video += f'<img alt="walk.gif: MuJoCo rendering of the run" src="{media["gif"]}">'
     statics = "".join(
         f'<figure><img alt="{name}" src="{media[name]}"><figcaption>{name}</figcaption></figure>'
-        for name in ("walk.png", "plan.png")
+        for name in ("walk.png", "stand.png", "plan.png")
         if name in media
     )
     plots = "".join(f'<div class="plot" id="{f["id"]}"></div>' for f in figs)

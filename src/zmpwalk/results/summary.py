@@ -161,7 +161,8 @@ class PlanSummary:
             value = getattr(self, name)
             if value is not None:
                 out[name] = to_json_dict(value)
-        out["units"] = units_block(("trajectory.csv", "joints.csv"))
+        files = ("trajectory.csv",) + (("joints.csv",) if self.robot is not None else ())
+        out["units"] = units_block(files + (("footsteps.csv",) if self.online else ()))
         return out
 
 

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from zmpwalk import __version__
 from zmpwalk.constants import SIDES
 from zmpwalk.exceptions import InvalidParameter, RobotDescriptionError
 from zmpwalk.footsteps.footstep import SoleShape
@@ -253,15 +254,6 @@ def _imu(m: pin.Model) -> str | None:
     return min(found)[2] if found else None
 
 
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("zmpwalk")
-    except PackageNotFoundError:  # (a source tree on the path, not installed)
-        return "from source"
-
-
 def _ft_frame(m: pin.Model, foot: _Foot) -> str:
     on_foot = [
         f.name for f in m.frames if f.parentJoint == foot.joint and f.type == pin.FrameType.BODY
@@ -427,7 +419,7 @@ def _yaml(
         urdf_value = _rel(urdf.resolve(), out)
     lines = [
         f"# Robot description written by `zmpwalk robot init` from {urdf.name} (zmpwalk "
-        f"{_version()}).",
+        f"{__version__}).",
         "# Lengths [m], angles [rad]. Every value is an estimate from the URDF: check it with",
         "# `zmpwalk robot check` and edit what is wrong (docs/robots.md).",
     ]

@@ -270,7 +270,6 @@ def build_run(
     check_correction(multibody, plan, cfg)
     if run == "walk":
         cli_settings.refuse_other_trackers(command.controller, user=user)
-        cli_settings.refuse_unused_stepping(False, values.get("stepping"), user)
     settings = cli_settings.run_settings(opts, cfg, robot, command.dance, multibody, None, user)
     sensor_config = settings.sensors.replace(**sensors, seed=sensor_seed)
     sensor_config.delay_ticks(cfg.dt)

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from zmpwalk.cli import settings as cli_settings
 from zmpwalk.cli.options import SetBy
 from zmpwalk.config import yaml_problem
 from zmpwalk.exceptions import InvalidParameter
@@ -380,6 +381,7 @@ def check_runs(
         raise SpecError(
             err.field, f"{dist.representative_label()} {_text(base[name])}: {err.message}"
         ) from None
+    _refuse_stepping(spec)
     for name, dist in spec.vary.items():
         for what, value in dist.extremes():
             _build(
@@ -395,6 +397,22 @@ def check_runs(
             sensor_seed(r.seed),
         )  # fmt: skip
     return todo
+
+
+def _refuse_stepping(spec: SweepSpec) -> None:
+    """Recovery steps asked of a walk (a plan tracked by preview control) anywhere in the
+    spec, refused: ``stepping: true`` in its options or among any varied values, whatever
+    else varies (the live walker's stands take them)."""
+    if spec.run != "walk":
+        return
+    dist = spec.vary.get("stepping")
+    keys = ["options.stepping"] if spec.options.get("stepping") is True else []
+    keys += ["vary.stepping"] if dist is not None and any(v is True for v in dist.args) else []
+    for key in keys:
+        try:
+            cli_settings.refuse_unused_stepping(False, True, SetBy(lambda _: True, spec=True))
+        except InvalidParameter as err:
+            raise SpecError(key, err.message) from None
 
 
 SWITCHES = ("controller", "stabilizer", "dance")

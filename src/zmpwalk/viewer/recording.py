@@ -26,7 +26,7 @@ import numpy as np
 from zmpwalk.constants import SIDES
 from zmpwalk.footsteps.footstep import SoleShape
 from zmpwalk.reference.support_polygon import sole_corners_in_world, support_polygon
-from zmpwalk.results.files import read_csv
+from zmpwalk.results.files import Columns, read_csv
 
 CONTACT_FORCE = 10.0
 """a foot carrying more than this normal force [N] is in contact (as in the simulation)"""
@@ -86,7 +86,7 @@ class SceneFrame:
 
 def _columns(path: Path) -> dict[str, np.ndarray]:
     names, data = read_csv(path)
-    return {name: data[:, j] for j, name in enumerate(names)}
+    return Columns(path, {name: data[:, j] for j, name in enumerate(names)})
 
 
 def _text_column(path: Path, name: str) -> list[str] | None:
