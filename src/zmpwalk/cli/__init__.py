@@ -18,7 +18,7 @@ from rich.markup import escape
 
 from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
-from zmpwalk.cli.options import flag_of, given
+from zmpwalk.cli.options import COMMAND_LINE, flag_of, given
 from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, ZmpwalkError
 from zmpwalk.footsteps import StepTiming
 from zmpwalk.sweep.command import sweep as sweep_command
@@ -50,7 +50,7 @@ def _generator_flag(message: str) -> str | None:
     ):
         if message.startswith(quantity):
             set_ = [d for d in dests if given(d)]
-            return " / ".join(f"--{d.replace('_', '-')}" for d in (set_ or dests[:1]))
+            return " / ".join(COMMAND_LINE.write(d) for d in (set_ or dests[:1]))
     return None
 
 

@@ -214,7 +214,7 @@ def _simulate(
     """Run the closed loop, then write and publish every result file."""
     from zmpwalk.pipeline import simulate_run
     from zmpwalk.results.files import write_json
-    from zmpwalk.results.sim_files import write_landings_csv, write_sim_csv
+    from zmpwalk.results.sim_files import write_live_landings_csv, write_sim_csv
     from zmpwalk.results.summary import run_summary
 
     with ResultSet(out_dir) as results, stage_progress() as progress:
@@ -223,7 +223,7 @@ def _simulate(
         _write_pattern_files(results, run.planned)
         write_sim_csv(results.path("sim.csv"), run.log)
         if run.recovery is not None:  # (a live run: the walker's landings, as set down)
-            write_landings_csv(results.path("landings.csv"), run.recovery, run.log)
+            write_live_landings_csv(results.path("landings.csv"), run.recovery, run.log)
         video, note = _video(run, results, progress, video_format)
         data = summary.to_dict()
         data.update(video=video, video_note=note)

@@ -249,7 +249,7 @@ LANDING_COLUMNS = ("t_land", "side", "x", "y", "yaw", "recovery", "x_sim", "y_si
 """landings.csv: the live walker's footprints as set down, with MuJoCo's sole there"""
 
 
-def write_landings_csv(path: Path, recovery: Any, log: SimulationLog) -> None:
+def write_live_landings_csv(path: Path, recovery: Any, log: SimulationLog) -> None:
     """landings.csv of a live run (``recovery``: its
     :class:`~zmpwalk.pipeline.RecoveryReport`): every footprint the walker set down (its
     target, world), whether it was a recovery step, and MuJoCo's sole pose at that tick
