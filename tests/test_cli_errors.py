@@ -423,18 +423,25 @@ def test_plot_report_and_view_refuse_a_folder_that_is_not_one_run(tmp_path) -> N
     for command in ("plot", "report", "view"):
         assert_refused(zmpwalk(command, str(sweep)), "a sweep's folder")
         assert_refused(zmpwalk(command, str(damaged)), "not readable JSON")
+        assert_refused(zmpwalk(command, str(tmp_path / "nowhere")), "nowhere is not a folder")
 
 
 def test_plot_and_report_refuse_a_damaged_run_folder_in_one_line(tmp_path) -> None:
-    """A walk's folder without its sim.csv, with a text cell in it, or whose summary.json
-    lacks the entries the figure reads: one line naming the file, exit 2, as for a
-    folder without summary.json."""
+    """A walk's folder without its sim.csv, with a text cell in it or a row longer than
+    its header (a cell inserted, the columns after it shifted), or whose summary.json
+    lacks the entries every run's summary holds: one line naming the file, exit 2, as
+    for a folder without summary.json."""
     import shutil
 
     run = tmp_path / "run"
     proc = zmpwalk("walk", "--steps", "1", "--no-video", "--no-report", "--out", str(run))
     assert proc.returncode == 0, proc.stderr
-    cases = {"no sim": "holds no sim.csv", "text cell": "sim.csv: line 4, column t: 'abc' is not"}
+    width = len((run / "sim.csv").read_text().splitlines()[0].split(","))
+    cases = {
+        "no sim": "holds no sim.csv",
+        "text cell": "sim.csv: line 4, column t: 'abc' is not",
+        "long row": f"sim.csv: line 5 has {width + 1} cells, its header {width}",
+    }
     for name in cases:
         shutil.copytree(run, tmp_path / name)
     (tmp_path / "no sim" / "sim.csv").unlink()
@@ -442,11 +449,17 @@ def test_plot_and_report_refuse_a_damaged_run_folder_in_one_line(tmp_path) -> No
     lines = sim.read_text().splitlines()
     lines[3] = ",".join(["abc", *lines[3].split(",")[1:]])
     sim.write_text("\n".join(lines) + "\n")
+    sim = tmp_path / "long row" / "sim.csv"
+    lines = sim.read_text().splitlines()
+    cells = lines[4].split(",")
+    lines[4] = ",".join([cells[0], "0.5", *cells[1:]])  # a cell inserted: the rest shift
+    sim.write_text("\n".join(lines) + "\n")
     for command in ("plot", "report"):
         for name, words in cases.items():
             assert_refused(zmpwalk(command, str(tmp_path / name)), words)
     (run / "summary.json").write_text('{"command": "walk"}')
-    assert_refused(zmpwalk("plot", str(run)), "summary.json: no 'pattern' entry")
+    for command in ("plot", "report", "view"):  # (report wrote a page of it)
+        assert_refused(zmpwalk(command, str(run)), "summary.json: no 'pattern' entry")
 
 
 def test_an_errors_unit_in_brackets_reaches_the_terminal(tmp_path) -> None:

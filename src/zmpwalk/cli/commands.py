@@ -362,6 +362,8 @@ def _check_run_dir(run_dir: Path, needs_sim: bool = True) -> None:
 
     from zmpwalk.exceptions import InvalidParameter
 
+    if not run_dir.is_dir():
+        raise InvalidParameter("run_dir", f"{run_dir} is not a folder")
     if (run_dir / "sweep.json").is_file():
         raise InvalidParameter(
             "run_dir", f"{run_dir} is a sweep's folder (results.csv): give one run's --out folder"
@@ -377,11 +379,30 @@ def _check_run_dir(run_dir: Path, needs_sim: bool = True) -> None:
         ) from None
     if not isinstance(summary, dict):
         raise InvalidParameter("run_dir", f"{run_dir}/summary.json does not hold a run's summary")
+    missing = _summary_gap(summary)
+    if missing:
+        raise InvalidParameter(
+            "run_dir", f"{run_dir}/summary.json: no {missing!r} entry (not a whole zmpwalk summary)"
+        )
     if needs_sim and "simulation" in summary and not (run_dir / "sim.csv").is_file():
         raise InvalidParameter(
             "run_dir",
             f"{run_dir} holds no sim.csv, the log of the simulation its summary.json records",
         )
+
+
+def _summary_gap(summary: dict[str, Any]) -> str:
+    """The first entry every run's summary.json holds that ``summary`` lacks ('' if none):
+    the command, the pattern's inputs (a plan's at the top, a walk's or stand's under
+    'pattern') and a simulated run's 'simulation'."""
+    if "command" not in summary:
+        return "command"
+    if summary["command"] == "plan":
+        return "" if "inputs" in summary else "inputs"
+    for key in ("pattern", "simulation"):
+        if not isinstance(summary.get(key), dict):
+            return key
+    return "" if "inputs" in summary["pattern"] else "pattern.inputs"
 
 
 @contextlib.contextmanager

@@ -60,8 +60,8 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     A column is numeric when its first row parses as a number (or its second does:
     the first then holds a bad cell); the table is then read by numpy's C parser,
     column by column of those. A table that does not parse (a text cell in a numeric
-    column, a short row, no rows) raises :class:`~zmpwalk.exceptions.ResultFileError`
-    naming the file, the line and the column.
+    column, a row shorter or longer than its header, no rows) raises
+    :class:`~zmpwalk.exceptions.ResultFileError` naming the file, the line and the column.
     """
     from zmpwalk.exceptions import ResultFileError
 
@@ -69,6 +69,7 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
         header = fh.readline().strip().split(",")
         first = fh.readline().strip().split(",")
         second = fh.readline().strip().split(",")
+    _check_row_lengths(path, len(header))
     keep = [j for j, value in enumerate(first) if _is_number(value)]
     if not keep:
         raise ResultFileError(f"{path}: no row of numbers under its header")
@@ -82,14 +83,29 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     return [header[j] for j in keep], data
 
 
+def _check_row_lengths(path: Path, n_cells: int) -> None:
+    """Refuse a row whose cell count is not its header's: numpy reads the columns it is
+    asked for and would take a longer row's cells shifted by an inserted one unseen."""
+    from zmpwalk.exceptions import ResultFileError
+
+    with open(path, encoding="utf-8", newline="") as fh:
+        for n, line in enumerate(fh, start=1):
+            if line.count(",") == n_cells - 1 or not line.strip():
+                continue
+            row = next(csv.reader([line]))
+            if len(row) != n_cells:
+                raise ResultFileError(
+                    f"{path}: line {n} has {len(row)} cells, its header {n_cells}"
+                )
+
+
 def _bad_cell(path: Path, header: list[str], numeric: list[int]) -> str:
-    """Where a CSV that numpy could not read breaks: the first short row or text cell."""
+    """Where a CSV that numpy could not read breaks: the first text cell (rows have
+    their header's length, :func:`_check_row_lengths`)."""
     with open(path, encoding="utf-8", newline="") as fh:
         for n, row in enumerate(csv.reader(fh), start=1):
             if n == 1:
                 continue
-            if len(row) < len(header):
-                return f"{path}: line {n} has {len(row)} cells, its header {len(header)}"
             for j in numeric:
                 if not _is_number(row[j]):
                     return f"{path}: line {n}, column {header[j]}: {row[j]!r} is not a number"
