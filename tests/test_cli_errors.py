@@ -550,3 +550,21 @@ def test_gains_the_run_would_not_use_are_refused(tmp_path) -> None:
     ):
         assert_refused(zmpwalk(*args), *words)
     assert not (tmp_path / "o").exists()
+
+
+def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_stage(
+    tmp_path,
+) -> None:
+    """--dt must be a whole multiple of the 1 ms physics step and --latency of --dt: both
+    refused before the pattern (they were found when the simulation stage built the loop)."""
+    cases = [
+        (["--dt", "0.0033"], "--dt: must be a multiple of the physics step 0.001 s, got 0.0033"),
+        (["--latency", "0.0033"], "--latency: must be a whole multiple of the controller period 0.005 s"),
+        (["--dt", "0.004", "--latency", "0.006"], "controller period 0.004 s, got 0.006"),
+    ]  # fmt: skip
+    for args, words in cases:
+        for command in ("walk", "stand"):
+            proc = zmpwalk(command, *args, "--no-video", "--out", str(tmp_path / "o"))
+            assert_refused(proc, words)
+            assert "zmpwalk: pattern" not in proc.stderr
+            assert not (tmp_path / "o").exists()

@@ -40,7 +40,10 @@ class PatternConfig(Config):
     """
 
     com_height: float = param(0.8, "CoM height z_c", "m", gt=0.0)
-    dt: float = param(0.005, "sample period of the pattern and the controller", "s", gt=0.0, le=0.1)
+    dt: float = param(
+        0.005, "sample period of the pattern and the controller (walk, stand: a whole multiple "
+        "of the 1 ms physics step)", "s", gt=0.0, le=0.1,
+    )  # fmt: skip
     gravity: float = param(GRAVITY, "gravity g", "m/s^2", gt=0.0, cli=False)
     gait: GaitConfig = field(default_factory=GaitConfig)
     tracker: TrackerConfig = field(default_factory=PreviewConfig)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from zmpwalk.balance.controller import ControllerConfig
 from zmpwalk.config import Config, param
+from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps.footstep import FootstepPlan
 from zmpwalk.memory import MemoryUse, check_memory
 from zmpwalk.online.config import RecoveryConfig
@@ -60,8 +61,17 @@ class RunSettings(Config):
     video: bool = param(True, "write a video of the run (needs offscreen OpenGL)")
 
     def check(self) -> None:
+        from zmpwalk.simulation.mujoco_model import physics_steps
+
         if self.controller.stabilizer:
             self.controller.gains.check_iss(self.pattern.com_height, self.pattern.gravity)
+        # the controller's tick against the physics step and the latency, before any stage
+        try:
+            physics_steps(self.pattern.dt, self.simulation.timestep)
+        except InvalidParameter as err:
+            err.owner = PatternConfig
+            raise
+        self.sensors.delay_ticks(self.pattern.dt)
 
 
 Stage = Callable[[str], None]
@@ -96,7 +106,6 @@ def _samples(source: Source, dt: float) -> int:
 def check_correction(multibody_correction: bool, source: Source, config: PatternConfig) -> None:
     """Refuse the multibody correction of a pattern the walking QP makes (an online walk,
     the ``qp`` controller): its second preview stage corrects a linear tracker's."""
-    from zmpwalk.exceptions import InvalidParameter
     from zmpwalk.online.config import FixedPlanConfig
 
     if multibody_correction and (
@@ -118,7 +127,6 @@ def plan_run(
     on_stage: Stage = _quiet,
 ) -> PlannedRun:
     """Pattern of ``source``; with ``robot``, its joints (and the two-stage correction)."""
-    from zmpwalk.exceptions import InvalidParameter
 
     if multibody_correction and robot is None:
         raise InvalidParameter(

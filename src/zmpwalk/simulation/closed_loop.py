@@ -23,12 +23,16 @@ from zmpwalk.balance.controller import BalanceController, ControllerConfig, Meas
 from zmpwalk.balance.estimation import FootSensor
 from zmpwalk.balance.targets import PatternTargets, TargetSource
 from zmpwalk.constants import CONTACT_FORCE, SIDES
-from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.pattern import WalkingPattern
 from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
 from zmpwalk.robots.model import RobotModel
 from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
-from zmpwalk.simulation.mujoco_model import MujocoRobot, SimulationConfig, build_mujoco
+from zmpwalk.simulation.mujoco_model import (
+    MujocoRobot,
+    SimulationConfig,
+    build_mujoco,
+    physics_steps,
+)
 from zmpwalk.simulation.sensors import SensorConfig, SensorModel
 
 __all__ = ["ClosedLoop", "Push", "SimulationLog", "TickRecord", "simulate", "simulate_source"]
@@ -144,12 +148,7 @@ class ClosedLoop:
         self.mj = mj or build_mujoco(robot, sim_config or SimulationConfig())
         m = self.mj.model
         self.dt = source.dt
-        self.n_sub = round(self.dt / m.opt.timestep)
-        if self.n_sub < 1 or abs(self.n_sub * m.opt.timestep - self.dt) > 1e-9:
-            raise InvalidParameter(
-                "dt",
-                f"must be a multiple of the physics step {m.opt.timestep:g} s, got {self.dt:g}",
-            )
+        self.n_sub = physics_steps(self.dt, m.opt.timestep)
         self.sensor_model = SensorModel(self.sensor_config, self.dt)
         self.controller = BalanceController(
             robot, source, foot_sensors(self.mj), controller_config, self.sensor_config.latency
