@@ -103,7 +103,8 @@ def test_sole_schema_errors_name_the_field(tmp_path: Path) -> None:
 
 def test_derived_settings_of_the_bundled_robot(tmp_path: Path, bundled: RobotModel) -> None:
     """Without settings in the file: CoM height and sole distance of the nominal posture
-    (pinocchio), a reach between the step it walks (0.30 m) and the one it falls at (0.35 m)."""
+    (pinocchio), a reach between the step it walks (0.30 m) and the one it falls at (0.35 m),
+    and the servo gains of its own description (bundled/humanoid.yaml)."""
     path = _description(
         tmp_path, URDF, com_height=None, step_width=None, step_length=None,
         max_step_length=None, max_step_width=None, servo=None,
@@ -117,8 +118,9 @@ def test_derived_settings_of_the_bundled_robot(tmp_path: Path, bundled: RobotMod
     assert d.step_width == pytest.approx(0.18, abs=1e-3)  # hips 0.18 m apart, legs vertical
     assert 0.30 <= d.max_step_length < 0.35
     assert d.step_length == pytest.approx(np.floor(50 * d.max_step_length) / 100)
-    assert d.servo_kp == pytest.approx(3.0e4 * 0.71 / 0.60, rel=0.01)  # 45.8 kg, 0.71 m legs
-    assert d.servo_kd / d.servo_kp == pytest.approx(400 / 3e4, rel=0.01)
+    # the gains are scaled from the bundled robot's: its URDF derives the ones it walks with
+    assert d.servo_kp == pytest.approx(bundled.description.servo_kp, rel=0.01)
+    assert d.servo_kd == pytest.approx(bundled.description.servo_kd, rel=0.01)
 
 
 def _sidestep(robot: RobotModel, stance: float, width: float, to_left: bool):

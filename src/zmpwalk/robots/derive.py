@@ -21,8 +21,8 @@ origin, upright:
   ``max_step_length``, by bisection to about 1 cm.
 - **step_length**: half of ``max_step_length``, to the centimetre below.
 - **servo gains**: those measured on the bundled robot (kp 3e4 N m/rad, kd 400
-  N m s/rad for 45.8 kg and 0.60 m legs) scaled with mass x leg length (the
-  gravity torque a joint holds), kd / kp kept.
+  N m s/rad for 45.8 kg and 0.71 m legs, hip to sole) scaled with mass x leg length
+  (the gravity torque a joint holds), kd / kp kept: the bundled URDF derives its own.
 """
 
 from __future__ import annotations
@@ -48,8 +48,9 @@ and falls)"""
 LIMIT_MARGIN = 0.05
 """[rad] distance the derived posture keeps from every joint limit"""
 REFERENCE_KP, REFERENCE_KD = 3.0e4, 400.0
-REFERENCE_MASS, REFERENCE_LEG = 45.8, 0.60
-"""the bundled robot's servo gains, mass [kg] and hip-to-sole length [m]"""
+REFERENCE_MASS, REFERENCE_LEG = 45.8, 0.71
+"""the bundled robot's servo gains, mass [kg] and hip-to-sole length [m] (as
+:func:`leg_geometry` measures it: first leg joint to sole, stretched)"""
 
 
 @dataclass(frozen=True)
