@@ -12,9 +12,10 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from zmpwalk.exceptions import InvalidParameter, PlanFileError
-from zmpwalk.footsteps import StepLimits
+from zmpwalk.footsteps import StepLimits, StepTiming
 from zmpwalk.online import CoMState, OnlineWalker
 from zmpwalk.online.commands import Command, CommandSchedule, load_commands
+from zmpwalk.online.config import QpMpcConfig
 from zmpwalk.online.rollout import OnlineRollout, roll_out, write_landings_csv
 
 LIMITS = StepLimits()
@@ -403,3 +404,18 @@ def test_push_to_the_swing_side_one_sample_before_touch_down_lengthens_the_swing
     np.testing.assert_allclose(
         np.diff(z), 0.5 * (vz[1:] + vz[:-1]) * 0.005, atol=1e-5 + 4e-5 * rise
     )
+
+
+def test_a_horizon_shorter_than_one_step_is_refused() -> None:
+    """A horizon N T under one step period (single + double support) has replans that see
+    no landing ahead: refused with the least N. One step of horizon walks the fastest
+    mixed command of the step limits' range (the QP feasible at every replan, the CoM
+    at its commanded speed)."""
+    with pytest.raises(InvalidParameter, match=r"at least 8 samples of 0\.1 s, got 7"):
+        OnlineWalker(QpMpcConfig(horizon=7))
+    with pytest.raises(InvalidParameter, match=r"= 0\.5 s\): at least 5 samples"):
+        OnlineWalker(QpMpcConfig(horizon=4), timing=StepTiming(single_support=0.4))
+    r = roll_out(CommandSchedule.constant(0.3, 0.1, 0.2), 6.0, QpMpcConfig(horizon=8))
+    k = (r.t > 3.0) & (r.t < 5.4)  # three strides under the command, well after the start
+    speed = np.linalg.norm(np.diff(r.com[k], axis=0), axis=1).sum() / (r.t[k][-1] - r.t[k][0])
+    assert speed == pytest.approx(math.hypot(0.3, 0.1), rel=0.15)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -21,6 +22,21 @@ def _check_period_multiple(name: str, value: float, base_name: str, base: float)
             name, f"must be a whole multiple of {base_name} = {base:g} s, got {value:g} s"
         )
     return n
+
+
+def check_horizon(horizon: int, period: float, step_period: float, owner: type) -> None:
+    """Refuse a horizon of ``horizon`` samples of ``period`` [s] shorter than one step
+    (``step_period`` [s], single + double support): a replan would see no landing
+    ahead and the CoM diverges (measured: 0.2 m/s walks ran 6 m sideways before the QP
+    found no solution at N T = 0.2-0.5 s against a 0.8 s step)."""
+    least = math.ceil(step_period / period - 1e-9)
+    if horizon < least:
+        raise InvalidParameter(
+            "horizon",
+            f"must cover one step (single + double support = {step_period:g} s): at least "
+            f"{least} samples of {period:g} s, got {horizon}",
+            owner=owner,
+        )
 
 
 @dataclass(frozen=True)

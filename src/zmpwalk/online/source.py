@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 from zmpwalk.config import Config, param
 from zmpwalk.footsteps.footstep import FootstepPlan, StepTiming
 from zmpwalk.online.commands import Command, CommandSchedule
-from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig
+from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig, check_horizon
 from zmpwalk.online.rollout import OnlineRollout, roll_out
 from zmpwalk.pattern import PatternConfig, WalkingPattern
 
@@ -66,6 +66,11 @@ class OnlineWalk(Config):
         rows = rows or [Command(0.0, *self.commands.at(0.0))]
         return CommandSchedule(
             [*rows, Command(self.duration, 0.0, 0.0, 0.0)], source=self.commands.source
+        )
+
+    def check(self) -> None:
+        check_horizon(
+            self.qp.horizon, self.qp.sampling_period, self.timing.step_period, QpMpcConfig
         )
 
     def n_samples(self, dt: float) -> int:

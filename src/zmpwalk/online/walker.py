@@ -22,7 +22,12 @@ import numpy as np
 from zmpwalk.constants import Side
 from zmpwalk.exceptions import InvalidParameter, check_finite
 from zmpwalk.footsteps.footstep import Footstep, SoleShape, StepLimits, StepTiming
-from zmpwalk.online.config import QpMpcConfig, RecoveryConfig, _check_period_multiple
+from zmpwalk.online.config import (
+    QpMpcConfig,
+    RecoveryConfig,
+    _check_period_multiple,
+    check_horizon,
+)
 from zmpwalk.online.qp import Prediction, QpResult, QpWeights, WalkingQp, ds, ss
 from zmpwalk.planar import wrap_angle, yaw_rotation
 from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
@@ -149,6 +154,7 @@ class OnlineWalker:
         self._n_first = _check_period_multiple(
             "first_transfer", cfg.first_transfer, "sampling_period", T
         )
+        check_horizon(cfg.horizon, T, self.timing.step_period, QpMpcConfig)
         self._nominal = (self._n_ds, self._n_ss)
         self._rec = self._rec_walk = self._nominal
         self._n_lead = self._n_inner = 1
