@@ -61,6 +61,10 @@ def test_cli_walks_online_and_reports_the_online_block(tmp_path) -> None:
     online = summary["online"]
     assert online["n_replans"] >= 55  # every 0.1 s over 6 s
     assert online["min_zmp_margin"] > 0
+    # the pattern's ZMP is the walker's plan itself: no tracking error is printed (it
+    # read 0.00 mm); the margin of that plan is
+    assert "tracking error" not in result.output
+    assert "smallest planned ZMP margin" in result.output
     rows = (out / "footsteps.csv").read_text().splitlines()
     assert rows[0] == "t_land,side,x,y,yaw"
     assert len(rows) - 1 == online["n_landings"] == len(summary["inputs"]["plan"]["footsteps"]) - 2

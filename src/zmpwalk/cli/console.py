@@ -58,9 +58,11 @@ def report_plan(summary: dict[str, Any]) -> None:
     ctrl = summary["inputs"]["controller"]["name"]
     rho = summary["spectral_radius"]
     stability = f", spectral radius {rho:.6f}" if rho is not None else ""
+    # an online walk's pattern ZMP is the walker's own plan (its reference): no error to show
+    track = "" if summary.get("online") else f": ZMP tracking error max {err['max'] * 1e3:.2f} mm"
     out_console.print(
         f"planned {summary['n_steps']} steps over {summary['duration']:.2f} s with the {ctrl} "
-        f"controller: ZMP tracking error max {err['max'] * 1e3:.2f} mm{stability}"
+        f"controller{track}{stability}"
     )
     if summary.get("online"):
         report_online(summary["online"])

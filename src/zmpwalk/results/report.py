@@ -60,7 +60,7 @@ def _summary_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
     if "duration" in pattern:
         rows.append(("planned duration [s]", _fmt(pattern.get("duration"))))
     track = pattern.get("zmp_tracking_error") or {}
-    if track:
+    if track and not summary.get("online"):  # (an online walk's pattern is its own reference)
         rows.append(
             (
                 "planned ZMP tracking error max / rms [mm]",
