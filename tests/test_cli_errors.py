@@ -568,3 +568,24 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
             assert_refused(proc, words)
             assert "zmpwalk: pattern" not in proc.stderr
             assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["plan", "--velocity", "0.1,0,0", "--qp-sampling-period", "0.5"],
+         "--qp-sampling-period: must divide the step timing into whole samples (--double-support: "
+         "must be a whole multiple of sampling_period = 0.5 s, got 0.1 s)"),
+        (["plan", "--velocity", "0.1,0,0", "--double-support", "0.15"],
+         "--double-support: must be a whole multiple of sampling_period = 0.1 s, got 0.15 s"),
+        (["stand", "--step-width", "0.05"],
+         "--step-width: footsteps[1] of the generated stand: step width 0.050 m is below"),
+        (["walk", "--robot", "nosuch"], "--robot: nosuch is not a file"),
+    ],
+)  # fmt: skip
+def test_an_error_names_the_option_the_user_set(tmp_path, args, words) -> None:
+    """The QP period that breaks the step timing names --qp-sampling-period (it named the
+    --double-support the user left alone), a stand's generated footprints are a stand's,
+    a --robot that is no file names --robot."""
+    assert_refused(zmpwalk(*args, "--out", str(tmp_path / "o")), words)
+    assert not (tmp_path / "o").exists()

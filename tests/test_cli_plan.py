@@ -104,6 +104,8 @@ def test_plan_from_file_and_mpc(tmp_path) -> None:
             "--step-length: footsteps[2] of the generated walk: step length",
         ),
         (["--turn", "80"], "--turn: footsteps[2] of the generated walk: step width 0.092 m"),
+        (["--turn", "1"], "--turn: footsteps[2] of the generated walk: yaw change 57.3 deg"),
+        (["--robot", "nosuch"], "--robot: nosuch is not a file"),
         (["--footsteps", "/no/such/file.yaml"], "footsteps file"),
         (["--controller", "mpc", "--nc", "400"], "--nc: must be <= Np"),
         (["--controller", "mpc", "--np", "300"], "--nc: must be <= Np = 300, got 320 (its default"),

@@ -19,7 +19,12 @@ from rich.markup import escape
 from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
 from zmpwalk.cli.options import COMMAND_LINE, flag_of, given
-from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, ZmpwalkError
+from zmpwalk.exceptions import (
+    InvalidFootstepPlan,
+    InvalidParameter,
+    RobotDescriptionError,
+    ZmpwalkError,
+)
 from zmpwalk.footsteps import StepTiming
 from zmpwalk.sweep.command import sweep as sweep_command
 
@@ -29,16 +34,27 @@ __all__ = ["app", "main"]
 def message_of(err: ZmpwalkError) -> str:
     """The one-line message of a library error, naming the option that set the field
     (the plan's timing breaking a limit with ``--footsteps``: that file's field)."""
-    if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
-        return str(err)  # (a sweep spec's key: spec_key, not a flag of the same name)
     ctx = click.get_current_context(silent=True)
+    text = str(err)
+    by_flag = ctx is not None and "robot_name" in ctx.params  # (--robot; a spec's key stays)
+    if isinstance(err, RobotDescriptionError) and text.startswith("robot: ") and by_flag:
+        return "--robot: " + text.removeprefix("robot: ")
+    if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
+        return text  # (a sweep spec's key: spec_key, not a flag of the same name)
     plan = ctx.params.get("footsteps") if ctx is not None else None
     if plan is not None and isinstance(err, InvalidFootstepPlan) and err.owner is StepTiming:
         return f"{plan}: timing.{err.field}: {err.message}"
     if plan is None and isinstance(err, InvalidFootstepPlan) and err.field.startswith("footsteps["):
         flag = _generator_flag(err.message)
         if flag is not None:  # a generated step: the option that sized it
-            return f"{flag}: {err.field} of the generated walk: {err.message}"
+            what = "stand" if ctx is not None and ctx.info_name == "stand" else "walk"
+            return f"{flag}: {err.field} of the generated {what}: {err.message}"
+    period = "multiple of sampling_period" in err.message and given("qp_sampling_period")
+    if period and not given(err.field):  # the period set breaks a timing left as it was
+        return (
+            "--qp-sampling-period: must divide the step timing into whole samples "
+            f"({flag_of(err)}: {err.message})"
+        )
     return f"{flag_of(err)}: {err.message}"
 
 
@@ -47,6 +63,7 @@ def _generator_flag(message: str) -> str | None:
     for quantity, dests in (
         ("step length", ("step_length",)),
         ("step width", ("step_width", "turn")),
+        ("yaw change", ("turn",)),
     ):
         if message.startswith(quantity):
             set_ = [d for d in dests if given(d)]
