@@ -369,11 +369,12 @@ def test_files_that_are_not_text_are_refused_naming_them(tmp_path) -> None:
 
 
 def test_a_walking_qp_period_of_one_tick_plans(tmp_path) -> None:
-    """T = dt: no tick lies inside the first period, its sample constraint is the bound."""
+    """T = dt: no tick lies inside the first period, its sample constraint is the bound
+    (dt 0.01 s: a horizon of one 0.8 s step is then 80 samples, inside N's bound of 100)."""
     result = CliRunner().invoke(
         app,
-        ["plan", "--velocity", "0.1,0,0", "--duration", "2", "--qp-sampling-period", "0.005",
-         "--qp-horizon", "40", "--out", str(tmp_path / "o")],
+        ["plan", "--velocity", "0.1,0,0", "--duration", "2", "--dt", "0.01",
+         "--qp-sampling-period", "0.01", "--qp-horizon", "80", "--out", str(tmp_path / "o")],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
 
