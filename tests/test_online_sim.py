@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -157,3 +158,17 @@ def test_a_command_schedule_that_ends_at_rest_adds_no_stop() -> None:
     rows = moving.schedule().rows
     assert rows[-1] == Command(11.0, 0.0, 0.0, 0.0)
     assert [r.t for r in rows[:-1]] == [r.t for r in SCHEDULE.rows if r.t < 11.0]
+
+
+def test_commands_too_short_to_measure_say_so(tmp_path) -> None:
+    """examples/commands.csv holds each command 1.5-3 s: none lasts its two settling
+    steps and a stride (3.2 s at the default timing), so no tracking figure is
+    measured, and the console says why instead of printing nothing."""
+    commands = Path(__file__).resolve().parents[1] / "examples" / "commands.csv"
+    out = tmp_path / "plan"
+    result = CliRunner().invoke(
+        app, ["plan", "--commands", str(commands), "--duration", "12", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    assert json.loads((out / "summary.json").read_text())["online"]["velocity"] == []
+    assert "no command held for its settling steps and a whole stride" in result.output

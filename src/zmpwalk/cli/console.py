@@ -75,6 +75,11 @@ def report_online(online: dict[str, Any]) -> None:
         f"{online['qp_solve_time_median'] * 1e6:.0f} us median ({online['qp_solve_time_max'] * 1e6:.0f} "
         f"max), smallest planned ZMP margin {online['min_zmp_margin'] * 1e3:.1f} mm"
     )
+    if not online["velocity"]:
+        out_console.print(
+            "  command tracking: no command held for its settling steps and a whole stride "
+            "after them (two steps, then two more), so none is measured"
+        )
     for v in online["velocity"]:
         c, a = v["commanded"], v["achieved"]
         sim = v.get("simulated")
