@@ -590,3 +590,11 @@ def test_an_error_names_the_option_the_user_set(tmp_path, args, words) -> None:
     a --robot that is no file names --robot."""
     assert_refused(zmpwalk(*args, "--out", str(tmp_path / "o")), words)
     assert not (tmp_path / "o").exists()
+
+
+def test_drive_in_mujoco_without_a_desktop_is_refused_in_one_line() -> None:
+    """MuJoCo's passive viewer opens a GLFW window: without a display GLFW printed its
+    warning and 'ERROR: could not initialize GLFW', exit 1; now one line, exit 2."""
+    proc = zmpwalk("drive", "--viewer", "mujoco", env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
+    assert_refused(proc, "--viewer: mujoco needs a desktop", "--viewer browser")
+    assert "GLFW" not in proc.stderr.replace("GLFW cannot open a window", "")

@@ -499,7 +499,7 @@ def drive(
     cfg = cli_settings.pattern_config(values, "preview", desc)
     settings = cli_settings.run_settings(values, cfg, desc, None, False, ft_noise)
     try:
-        from zmpwalk.viewer.live import Drive, LiveRun, drive_in_mujoco
+        from zmpwalk.viewer.live import Drive, LiveRun, desktop_problem, drive_in_mujoco
     except ImportError as err:
         from zmpwalk.exceptions import ZmpwalkError
 
@@ -507,6 +507,14 @@ def drive(
             f"drive: needs the viewer extra ({err.name} is missing): pip install 'zmpwalk[viewer]'"
         ) from None
     if viewer == "mujoco":
+        problem = desktop_problem()
+        if problem is not None:
+            from zmpwalk.exceptions import InvalidParameter
+
+            raise InvalidParameter(
+                "--viewer", f"mujoco needs a desktop: {problem}; --viewer browser serves the "
+                "drive to a browser instead"
+            )  # fmt: skip
         drive_in_mujoco(LiveRun(robot, settings))
         return
     live = Drive(robot, settings, port=port, host=host)

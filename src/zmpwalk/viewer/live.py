@@ -12,6 +12,7 @@ script or a test drives it the same way.
 from __future__ import annotations
 
 import contextlib
+import os
 import threading
 import time
 from collections import deque
@@ -260,6 +261,27 @@ class Drive:
 
 _KEYS = {265: (0.05, 0.0, 0.0), 264: (-0.05, 0.0, 0.0), 263: (0.0, 0.0, 0.1), 262: (0.0, 0.0, -0.1)}
 """GLFW key codes of the arrow keys -> command change (up/down: vx, left/right: wz)"""
+
+
+def desktop_problem() -> str | None:
+    """Why MuJoCo's passive viewer cannot open a window here (None when it can): GLFW,
+    which it opens its window with, must initialize (a display: X11 or Wayland)."""
+    import warnings
+
+    try:
+        import glfw
+    except ImportError as err:  # (installed with mujoco's viewer)
+        return f"GLFW is missing ({err.name})"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # glfw warns as it fails; the reason is said below
+        if not glfw.init():
+            shown = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+            where = (
+                f"display {shown!r} unreachable" if shown else "DISPLAY and WAYLAND_DISPLAY unset"
+            )
+            return f"GLFW cannot open a window ({where})"
+        glfw.terminate()
+    return None
 
 
 def drive_in_mujoco(live: LiveRun, impulse: float = 15.0) -> None:
