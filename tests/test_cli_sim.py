@@ -267,3 +267,17 @@ def test_latency_lowers_the_applied_zmp_gain_and_says_so(tmp_path) -> None:
     assert st["k_p_applied"] < 0.5
     soles = s["sole_targets"]  # the settings that map the sole targets are recorded
     assert soles["land_flat"] is cfg.land_flat and soles["reach_knee"] == cfg.reach_knee
+
+
+def test_a_push_line_says_when_the_run_ends_before_it_settles(tmp_path) -> None:
+    """A push the robot falls from says so (it read 'did not settle within 2 s' when the
+    run ended 0.7 s after the push); one it rides out gives its settling time."""
+    out = tmp_path / "fall"
+    result = CliRunner().invoke(
+        app, ["stand", "--duration", "2", "--push-time", "1", "--push-impulse", "60",
+              "--push-direction", "x", "--no-video", "--no-report", "--out", str(out)],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    fall = json.loads((out / "summary.json").read_text())["simulation"]["fall_time"]
+    line = next(x for x in result.output.splitlines() if x.strip().startswith("push 60 N s"))
+    assert line.endswith(f"fell {fall - 1.0:.2f} s after it")

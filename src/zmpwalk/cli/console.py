@@ -124,14 +124,20 @@ def report_simulation(summary: dict[str, Any]) -> None:
         landed = ", ".join(f"{r['side']} at {r['t_land']:.2f} s" for r in steps)
         out_console.print(f"  {len(steps)} recovery steps: {landed} (landings.csv)")
     for push in s["pushes"]:
-        out_console.print("  " + _push_line(push, summary["command"]))
+        out_console.print("  " + _push_line(push, summary["command"], s))
     if summary.get("video_note"):
         out_console.print(f"  {escape(str(summary['video_note']))}")
 
 
-def _push_line(push: dict[str, Any], command: str) -> str:
+def _push_line(push: dict[str, Any], command: str, sim: dict[str, Any]) -> str:
+    end = sim["fall_time"] if sim["fell"] else sim["duration"]
+    left = end - push["time"]  # [s] of the run after the push
     if command == "walk":
         settle = "(settling is measured standing)"
+    elif push["settle_time"] is None and sim["fell"]:
+        settle = f"fell {left:.2f} s after it"
+    elif push["settle_time"] is None and left < push["duration"] + 2.0:
+        settle = f"did not settle in the {left:.2f} s the run lasted after it"
     elif push["settle_time"] is None:
         settle = "did not settle within 2 s"
     else:

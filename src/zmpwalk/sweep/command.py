@@ -49,7 +49,7 @@ def sweep(
     zmp_text = "n/a" if zmp is None else f"{1e3 * zmp:.1f} mm"
     out_console.print(
         f"sweep: {len(result.rows)} of {result.total} runs ({result.ran} now, {result.engine}, "
-        f"{result.workers} workers, {result.elapsed:.1f} s); falls {s['falls']}: {fell}; "
+        f"{result.workers} worker{'' if result.workers == 1 else 's'}, {result.elapsed:.1f} s); falls {s['falls']}: {fell}; "
         f"median ZMP error RMS {zmp_text}"
         + (f"; {s['errors']} runs failed (see the error column)" if s["errors"] else "")
     )
