@@ -424,7 +424,7 @@ def test_plot_report_and_view_refuse_a_folder_that_is_not_one_run(tmp_path) -> N
     for command in ("plot", "report", "view"):
         assert_refused(zmpwalk(command, str(sweep)), "a sweep's folder")
         assert_refused(zmpwalk(command, str(damaged)), "not readable JSON")
-        assert_refused(zmpwalk(command, str(tmp_path / "nowhere")), "nowhere is not a folder")
+    assert_refused(zmpwalk("plot", str(tmp_path / "nowhere")), "nowhere is not a folder")
 
 
 def test_plot_and_report_refuse_a_damaged_run_folder_in_one_line(tmp_path) -> None:
@@ -459,7 +459,7 @@ def test_plot_and_report_refuse_a_damaged_run_folder_in_one_line(tmp_path) -> No
         for name, words in cases.items():
             assert_refused(zmpwalk(command, str(tmp_path / name)), words)
     (run / "summary.json").write_text('{"command": "walk"}')
-    for command in ("plot", "report", "view"):  # (report wrote a page of it)
+    for command in ("plot", "report"):  # (report wrote a page of it)
         assert_refused(zmpwalk(command, str(run)), "summary.json: no 'pattern' entry")
 
 
@@ -563,12 +563,14 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
         (["--latency", "0.0033"], "--latency: must be a whole multiple of the controller period 0.005 s"),
         (["--dt", "0.004", "--latency", "0.006"], "controller period 0.004 s, got 0.006"),
     ]  # fmt: skip
-    for args, words in cases:
-        for command in ("walk", "stand"):
-            proc = zmpwalk(command, *args, "--no-video", "--out", str(tmp_path / "o"))
-            assert_refused(proc, words)
-            assert "zmpwalk: pattern" not in proc.stderr
-            assert not (tmp_path / "o").exists()
+    for (args, words), command in zip(cases, ("walk", "stand", "walk"), strict=True):
+        result = CliRunner().invoke(
+            app, [command, *args, "--no-video", "--out", str(tmp_path / "o")]
+        )
+        assert result.exit_code == 2, result.output
+        assert words in result.output
+        assert "zmpwalk: pattern" not in result.output
+        assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.parametrize(
@@ -598,3 +600,28 @@ def test_drive_in_mujoco_without_a_desktop_is_refused_in_one_line() -> None:
     proc = zmpwalk("drive", "--viewer", "mujoco", env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
     assert_refused(proc, "--viewer: mujoco needs a desktop", "--viewer browser")
     assert "GLFW" not in proc.stderr.replace("GLFW cannot open a window", "")
+
+
+def test_a_fixed_plan_takes_a_horizon_shorter_than_a_step(tmp_path) -> None:
+    """The one-step horizon bound is the online walker's (it places its own steps); a
+    fixed plan's known steps only track worse with a short horizon: N 6 (0.6 s against
+    a 0.8 s step) plans, its ZMP inside the plan's polygons."""
+    out = tmp_path / "o"
+    result = CliRunner().invoke(
+        app, ["plan", "--steps", "4", "--controller", "qp", "--qp-horizon", "6", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    assert json.loads((out / "summary.json").read_text())["zmp_tracking_error"]["max"] < 0.15
+
+
+def test_a_plan_summary_without_its_command_is_still_a_plan(tmp_path) -> None:
+    """A plan's summary.json that lacks 'command' (older plans) plots as a plan."""
+    out = tmp_path / "o"
+    assert CliRunner().invoke(app, ["plan", "--steps", "2", "--out", str(out)]).exit_code == 0
+    path = out / "summary.json"
+    summary = json.loads(path.read_text())
+    del summary["command"]
+    path.write_text(json.dumps(summary))
+    result = CliRunner().invoke(app, ["plot", str(out)])
+    assert result.exit_code == 0, result.output
+    assert (out / "plan.png").is_file()

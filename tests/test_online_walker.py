@@ -415,6 +415,8 @@ def test_a_horizon_shorter_than_one_step_is_refused() -> None:
         OnlineWalker(QpMpcConfig(horizon=7))
     with pytest.raises(InvalidParameter, match=r"= 0\.5 s\): at least 5 samples"):
         OnlineWalker(QpMpcConfig(horizon=4), timing=StepTiming(single_support=0.4))
+    with pytest.raises(InvalidParameter, match=r"at least 160 samples of 0\.005 s \(at most 100"):
+        OnlineWalker(QpMpcConfig(sampling_period=0.005, horizon=100))
     r = roll_out(CommandSchedule.constant(0.3, 0.1, 0.2), 6.0, QpMpcConfig(horizon=8))
     k = (r.t > 3.0) & (r.t < 5.4)  # three strides under the command, well after the start
     speed = np.linalg.norm(np.diff(r.com[k], axis=0), axis=1).sum() / (r.t[k][-1] - r.t[k][0])

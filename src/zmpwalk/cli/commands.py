@@ -395,9 +395,10 @@ def _summary_gap(summary: dict[str, Any]) -> str:
     """The first entry every run's summary.json holds that ``summary`` lacks ('' if none):
     the command, the pattern's inputs (a plan's at the top, a walk's or stand's under
     'pattern') and a simulated run's 'simulation'."""
-    if "command" not in summary:
+    command = summary.get("command", "plan" if "inputs" in summary else None)
+    if command is None:  # (a plan's summary could lack its command: read as a plan's)
         return "command"
-    if summary["command"] == "plan":
+    if command == "plan":
         return "" if "inputs" in summary else "inputs"
     for key in ("pattern", "simulation"):
         if not isinstance(summary.get(key), dict):

@@ -24,17 +24,26 @@ def _check_period_multiple(name: str, value: float, base_name: str, base: float)
     return n
 
 
+HORIZON_MAX = 100
+"""largest MPC horizon N [samples]"""
+
+
 def check_horizon(horizon: int, period: float, step_period: float, owner: type) -> None:
-    """Refuse a horizon of ``horizon`` samples of ``period`` [s] shorter than one step
-    (``step_period`` [s], single + double support): a replan would see no landing
-    ahead and the CoM diverges (measured: 0.2 m/s walks ran 6 m sideways before the QP
-    found no solution at N T = 0.2-0.5 s against a 0.8 s step)."""
+    """Refuse an online walker's horizon of ``horizon`` samples of ``period`` [s] shorter
+    than one step (``step_period`` [s], single + double support): a replan would see no
+    landing ahead, and the walker, which places its own steps, can let the CoM diverge
+    (measured: at N T = 0.5 s against a 0.8 s step a 0.1 m/s walk ran 6 m sideways
+    before the QP found no solution; at 0.7 s the command (0.3, 0.1, 0.2) did, where
+    0.2 m/s still walked). A fixed plan's known steps need no such bound: a short
+    horizon only tracks worse."""
     least = math.ceil(step_period / period - 1e-9)
     if horizon < least:
+        top = HORIZON_MAX
+        hint = f" (at most {top}: a longer sampling period)" if least > top else ""
         raise InvalidParameter(
             "horizon",
             f"must cover one step (single + double support = {step_period:g} s): at least "
-            f"{least} samples of {period:g} s, got {horizon}",
+            f"{least} samples of {period:g} s{hint}, got {horizon}",
             owner=owner,
         )
 
@@ -46,7 +55,10 @@ class QpMpcConfig(Config):
     sampling_period: float = param(
         0.1, "MPC sampling period T: the jerk is held over it", "s", gt=0.0, le=0.5
     )
-    horizon: int = param(16, "MPC horizon N (samples of T)", "", ge=2, le=100, integer=True)
+    horizon: int = param(
+        16, "MPC horizon N (samples of T; online: one step at least)", "", ge=2,
+        le=HORIZON_MAX, integer=True,
+    )  # fmt: skip
     # dt, com_height, gravity and step_height are the pattern's settings: the command
     # line passes them from there (cli=False: no second flag of the same name)
     dt: float = param(0.005, "control tick: output sample period", "s", gt=0.0, cli=False)

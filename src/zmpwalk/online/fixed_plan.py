@@ -19,7 +19,7 @@ import numpy as np
 from zmpwalk.constants import GRAVITY
 from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, check_positive
 from zmpwalk.footsteps.footstep import FootstepPlan, SoleShape, StepLimits, StepTiming
-from zmpwalk.online.config import FixedPlanConfig, check_horizon
+from zmpwalk.online.config import FixedPlanConfig
 from zmpwalk.online.qp import DS, SS, Prediction, QpWeights, WalkingQp, ds, ss
 
 
@@ -128,7 +128,6 @@ def fixed_plan_trajectory(
         raise InvalidParameter(
             "sampling_period", f"must be a whole multiple of dt = {dt:g} s, got {T:g} s"
         )
-    check_horizon(N, T, plan.timing.step_period, FixedPlanConfig)
     pred = Prediction(T, N, com_height, gravity, dt)
     qp = WalkingQp(
         pred,
