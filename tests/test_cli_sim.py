@@ -269,15 +269,27 @@ def test_latency_lowers_the_applied_zmp_gain_and_says_so(tmp_path) -> None:
     assert soles["land_flat"] is cfg.land_flat and soles["reach_knee"] == cfg.reach_knee
 
 
-def test_a_push_line_says_when_the_run_ends_before_it_settles(tmp_path) -> None:
-    """A push the robot falls from says so (it read 'did not settle within 2 s' when the
-    run ended 0.7 s after the push); one it rides out gives its settling time."""
-    out = tmp_path / "fall"
+def test_each_push_is_judged_up_to_the_next_and_a_fall_named_after_the_last(tmp_path) -> None:
+    """5 N s at 1 s, then 60 N s at 2.5 s that throws the robot: the first push's figures
+    stop at the second (its peak ZMP excursion is sim.csv's largest |ZMP - reference|
+    between the two, and it settled), the fall is the second's ('fell X s after it');
+    both had read the fall ('did not settle within 2 s', a 2.3 m excursion for 5 N s)."""
+    out = tmp_path / "two"
     result = CliRunner().invoke(
-        app, ["stand", "--duration", "2", "--push-time", "1", "--push-impulse", "60",
+        app, ["stand", "--duration", "4", "--push-time", "1", "--push-time", "2.5",
+              "--push-impulse", "5", "--push-impulse", "60", "--push-direction", "x",
               "--push-direction", "x", "--no-video", "--no-report", "--out", str(out)],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
-    fall = json.loads((out / "summary.json").read_text())["simulation"]["fall_time"]
-    line = next(x for x in result.output.splitlines() if x.strip().startswith("push 60 N s"))
-    assert line.endswith(f"fell {fall - 1.0:.2f} s after it")
+    sim = json.loads((out / "summary.json").read_text())["simulation"]
+    first, second = sim["pushes"]
+    names, data = read_csv(out / "sim.csv")
+    col = {n: data[:, i] for i, n in enumerate(names)}
+    between = (col["t"] >= 1.0) & (col["t"] < 2.5)
+    err = np.hypot(col["zmp_x"] - col["zmp_ref_x"], col["zmp_y"] - col["zmp_ref_y"])[between]
+    assert first["peak_zmp_excursion"] == pytest.approx(np.nanmax(err), rel=1e-6)
+    assert first["settle_time"] is not None and first["settle_time"] < 1.5
+    assert sim["fell"] and second["settle_time"] is None
+    lines = [x.strip() for x in result.output.splitlines() if x.strip().startswith("push ")]
+    assert lines[0].endswith(f"settled in {first['settle_time']:.2f} s")
+    assert lines[1].endswith(f"fell {sim['fall_time'] - 2.5:.2f} s after it")

@@ -108,18 +108,25 @@ def push_response(
 ) -> list[PushResponse]:
     """What each push did: peak ZMP excursion, peak CoM deviation, time to settle, feet tilt.
 
-    Settling time: from the start of the push until the measured ZMP stays
-    within ``settle_tolerance`` [m] of its reference for the rest of the window
-    (None if it never does, or the robot fell). Meaningful standing: while walking
-    the ZMP error rarely stays below 1 cm.
+    A push's window runs ``window`` [s] past its end, or to the next push: the figures
+    of one push do not take in what the next one did. Settling time: from the start of
+    the push until the measured ZMP stays within ``settle_tolerance`` [m] of its
+    reference for the rest of the window (None if it never does, or the robot fell
+    inside the window). Meaningful standing: while walking the ZMP error rarely stays
+    below 1 cm.
     """
     out = []
     err = zmp_errors(log)
     dev = np.linalg.norm(log.com_true[:, :2] - log.com_ref[:, :2], axis=1)
+    starts = sorted(p.time for p in log.pushes)
     for p in log.pushes:
-        m = (log.t >= p.time) & (log.t <= p.time + p.duration + window)
+        nxt = [t for t in starts if t > p.time]
+        bounded = bool(nxt) and nxt[0] < p.time + p.duration + window
+        end = nxt[0] if bounded else p.time + p.duration + window
+        m = (log.t >= p.time) & ((log.t < end) if bounded else (log.t <= end))
         if not np.any(m):
             continue
+        fell_here = log.fell and log.fall_time is not None and log.fall_time <= end
         out.append(
             PushResponse(
                 time=p.time,
@@ -130,7 +137,7 @@ def push_response(
                 peak_com_deviation=float(np.nanmax(dev[m])),
                 max_foot_tilt=float(np.nanmax(log.foot_tilt[m])),
                 settle_time=None
-                if log.fell
+                if fell_here
                 else _settle_time(log.t[m], err[m], p.time, settle_tolerance),
             )
         )
