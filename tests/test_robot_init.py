@@ -123,6 +123,27 @@ def test_derived_settings_of_the_bundled_robot(tmp_path: Path, bundled: RobotMod
     assert d.servo_kd == pytest.approx(bundled.description.servo_kd, rel=0.01)
 
 
+def test_derived_servo_gains_scale_with_mass_times_leg_length(talos: RobotModel) -> None:
+    """Talos's derived gains are the bundled robot's times (mass x leg) / (45.8 kg x
+    0.71 m): the mass is pinocchio's total, the leg the distance from its first leg
+    joint to the sole at the neutral posture (forward kinematics here), kd / kp kept."""
+    import pinocchio as pin
+
+    from zmpwalk.robots.derive import servo_gains
+
+    m = talos.model
+    data = m.createData()
+    q = pin.neutral(m)
+    pin.framesForwardKinematics(m, data, q)
+    hip = data.oMi[m.getJointId(talos.description.leg("left").joints[0])].translation
+    leg = float(np.linalg.norm(data.oMf[talos.sole_frame_ids["left"]].translation - hip))
+    scale = pin.computeTotalMass(m) * leg / (45.8 * 0.71)
+    kp, kd = servo_gains(talos)
+    assert kp == pytest.approx(3.0e4 * scale, rel=1e-3)
+    assert kd == pytest.approx(400.0 * scale, rel=1e-3)
+    assert scale > 2.0  # (Talos: about twice the mass, longer legs)
+
+
 def _sidestep(robot: RobotModel, stance: float, width: float, to_left: bool):
     """Resolve a sidestep out to ``stance`` [m] between the sole centres and back to ``width``."""
     d = robot.description

@@ -160,20 +160,27 @@ class OnlineWalker:
         self._n_lead = self._n_inner = 1
         if recovery is not None:
             self._n_lead = _check_period_multiple(
-                "min_landing_time", recovery.min_landing_time, "T", T
+                "recovery.min_landing_time", recovery.min_landing_time, "sampling_period", T
             )
-            n_ds = _check_period_multiple("double_support", recovery.double_support, "T", T)
+            n_ds = _check_period_multiple(
+                "recovery.double_support", recovery.double_support, "sampling_period", T
+            )
             self._rec = (
                 n_ds,
-                _check_period_multiple("single_support", recovery.single_support, "T", T),
+                _check_period_multiple(
+                    "recovery.single_support", recovery.single_support, "sampling_period", T
+                ),
             )
             self._n_inner = _check_period_multiple(
-                "inner_single_support", recovery.inner_single_support, "T", T
+                "recovery.inner_single_support", recovery.inner_single_support, "sampling_period", T
             )
             self._rec_walk = (
                 n_ds,
                 _check_period_multiple(
-                    "walking_single_support", recovery.walking_single_support, "T", T
+                    "recovery.walking_single_support",
+                    recovery.walking_single_support,
+                    "sampling_period",
+                    T,
                 ),
             )
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)

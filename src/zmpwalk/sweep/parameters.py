@@ -275,17 +275,8 @@ def build_run(
     sensor_config.delay_ticks(cfg.dt)
     settings = settings.replace(sensors=sensor_config)
     _validate_plan(plan, cfg.limits, cfg.sole)
-    check_pushes(settings.pushes, plan.duration)
-    _check_period(cfg.dt, settings.simulation.timestep)
+    check_pushes(settings.pushes, plan.duration)  # (dt against the physics step: RunSettings)
     return BuiltRun(plan, settings, variation, command.robot)
-
-
-def _check_period(dt: float, timestep: float) -> None:
-    n_sub = round(dt / timestep)
-    if n_sub < 1 or abs(n_sub * timestep - dt) > 1e-9:
-        raise InvalidParameter(
-            "dt", f"must be a multiple of the physics step {timestep:g} s, got {dt:g}"
-        )
 
 
 def is_finite_number(value: Any) -> bool:
