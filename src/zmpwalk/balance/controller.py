@@ -86,7 +86,9 @@ class ControllerConfig(Config):
     """Settings of the balance controller."""
 
     stabilizer: bool = param(
-        True, "close the loop with the CoM/ZMP stabilizer (off: play the pattern back)"
+        True,
+        "close the loop with the CoM/ZMP stabilizer (off: the reference played back "
+        "without feedback)",
     )
     gains: StabilizerGains = field(default_factory=StabilizerGains)
     foot_damping: FootDampingGains = field(default_factory=FootDampingGains)

@@ -171,7 +171,8 @@ _STAND_WIDTH = tuple(o for o in cli_settings.WALK if o.name == "step_width")
 )  # fmt: skip
 @option(
     "--duration", group="walk", type=float, default=5.0, show_default=True,
-    sets=("duration",), help="standing time [s] (> 0)",
+    sets=("duration",), help="standing time [s] (> 0; the run adds the stand's closing 0.1 s "
+    "double support)",
 )  # fmt: skip
 @cli_settings.ft_noise_option
 @cli_settings.dance_option

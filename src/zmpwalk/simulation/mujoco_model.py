@@ -68,7 +68,8 @@ class SimulationConfig(Config):
     joint_damping: float = param(0.5, "passive joint damping", "N m s/rad", ge=0.0, cli=False)
     friction: float = param(
         1.0, "sliding friction coefficient of the soles and the ground (rubber on concrete: "
-        "about 1; from about 20 MuJoCo's contact solver throws the robot)", gt=0.0, le=5.0,
+        "about 1; bounded at 5: at 20 MuJoCo's contact solver throws the robot)", gt=0.0,
+        le=5.0,
     )  # fmt: skip
     sole_thickness: float = param(0.02, "thickness of the sole boxes", "m", gt=0.0, cli=False)
     contact_timeconst: float = param(
