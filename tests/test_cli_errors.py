@@ -207,15 +207,18 @@ def test_a_folder_of_no_earlier_run_keeps_the_users_files_of_result_names(tmp_pa
 def test_ctrl_c_mid_run_leaves_no_result(tmp_path, sig) -> None:
     out = tmp_path / "walk"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "zmpwalk", "walk", "--steps", "30", "--no-video", "--out", str(out)],
+        [sys.executable, "-m", "zmpwalk", "walk", "--steps", "100", "--no-video", "--out", str(out)],
         stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+        # a run started in the background by a shell inherits SIGINT ignored (POSIX), and
+        # Python then keeps it ignored: the user's Ctrl-C reaches a foreground run
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
     assert proc.stderr is not None
     deadline = time.monotonic() + 120
     for line in proc.stderr:
         if "simulation" in line or time.monotonic() > deadline:
             break
-    time.sleep(1.0)  # well inside the closed loop (30 steps: ~3 s at ~10x real time)
+    time.sleep(1.0)  # well inside the closed loop (100 steps: ~8 s at ~10x real time)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig  # (the shell's convention: 130, 143)

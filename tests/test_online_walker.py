@@ -225,7 +225,7 @@ def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
     ):
         with pytest.raises(InvalidParameter) as info:
             OnlineWalker(recovery=RecoveryConfig(**{name: 0.15}))
-        assert info.value.field == name and "whole multiple" in str(info.value)
+        assert info.value.field == f"recovery.{name}" and "whole multiple" in str(info.value)
 
 
 def test_command_file(tmp_path) -> None:
