@@ -3,13 +3,14 @@
 Standing (zero command, 4 s, push over 0.1 s on the pelvis at t = 1 s) and walking
 (0.2 m/s, 8 s, pushes at three phases of one step), bisection on the impulse per
 direction ('survived': the robot did not fall), and standing a scan of every whole
-N s from 24 to 46 (``scan``: survival is not monotone in J). Then the capture-point
+N s from 24 to 46 (``scan``: survival is not monotone in J), and the pinned standing
+pushes of the tests at 16 push times (``times``). Then the capture-point
 prediction (xi = J / (m omega) beyond the sole edge less the trigger margin: a step
 is needed) against what the simulation did, and the capture bound of a sideways push
 towards the loaded foot (``bounds``: the push-side foot must step out, after the other
 foot has stepped beside it; the ankle holds the capture point at the loaded sole's
 outer edge meanwhile). Run by hand:
-``.venv/bin/python bench/bench_recovery.py [standing] [scan] [walking] [grid] [theory]
+``.venv/bin/python bench/bench_recovery.py [standing] [scan] [times] [walking] [grid] [theory]
 [bounds] [FIELD=VALUE ...] [shift=S]`` (RecoveryConfig overrides; ``shift``: the grid's
 pushes S seconds later)
 (a few minutes on one core).
@@ -108,6 +109,23 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
         print(f"walking {name}: 25 N s needs the outward step within {t25:.2f} s of the push")
 
 
+ACCEPTANCE = {"x": 32.0, "-x": 32.0, "y": 40.0, "-y": 40.0}
+"""[N s] the standing pushes tests/test_recovery.py pins at t = 1 s"""
+
+
+def acceptance_over_push_times(run) -> None:
+    """The standing acceptance pushes at 16 times from 0.80 to 1.25 s (7 s runs): a
+    survival is no fall and the walker standing again at the end."""
+    times = [round(0.8 + 0.03 * i, 2) for i in range(16)]
+    for direction, J in ACCEPTANCE.items():
+        row = ""
+        for t in times:
+            log, src = run(0.0, 7.0, Push(t, J, direction), True)
+            row += "+" if not log.fell and src.walker.mode == "standing" else "."
+        print(f"standing {direction:>2s} {J:g} N s at t = 0.80...1.25 s (+ survived): {row} "
+              f"{row.count('+')} of {len(times)}", flush=True)  # fmt: skip
+
+
 def main() -> None:
     robot = load_robot("bundled")
     mj = build_mujoco(robot)
@@ -145,8 +163,10 @@ def main() -> None:
         return lo
 
     only = [a for a in sys.argv[1:] if "=" not in a] or [
-        "standing", "scan", "walking", "grid", "theory", "bounds"
+        "standing", "scan", "times", "walking", "grid", "theory", "bounds"
     ]  # fmt: skip
+    if "times" in only:
+        acceptance_over_push_times(run)
     if "bounds" in only:
         rec = RecoveryConfig(**overrides)
         bounds(robot, omega, sole, d.step_limits(), rec, qp.step_width)
