@@ -66,11 +66,7 @@ class RunSettings(Config):
         if self.controller.stabilizer:
             self.controller.gains.check_iss(self.pattern.com_height, self.pattern.gravity)
         # the controller's tick against the physics step and the latency, before any stage
-        try:
-            physics_steps(self.pattern.dt, self.simulation.timestep)
-        except InvalidParameter as err:
-            err.owner = PatternConfig
-            raise
+        physics_steps(self.pattern.dt, self.simulation.timestep, PatternConfig)
         self.sensors.delay_ticks(self.pattern.dt)
 
 

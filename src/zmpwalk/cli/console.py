@@ -130,6 +130,8 @@ def report_simulation(summary: dict[str, Any]) -> None:
 
 
 def _push_line(push: dict[str, Any], command: str, sim: dict[str, Any]) -> str:
+    from zmpwalk.results.sim_files import PUSH_WINDOW
+
     end = sim["fall_time"] if sim["fell"] else sim["duration"]
     left = end - push["time"]  # [s] of the run after the push
     later = [p for p in sim["pushes"] if push["time"] < p["time"] < end]
@@ -139,10 +141,10 @@ def _push_line(push: dict[str, Any], command: str, sim: dict[str, Any]) -> str:
         settle = f"fell {left:.2f} s after it"
     elif push["settle_time"] is None and sim["fell"]:
         settle = f"did not settle before the next push (a fall at {end:.2f} s)"
-    elif push["settle_time"] is None and left < push["duration"] + 2.0:
+    elif push["settle_time"] is None and left < push["duration"] + PUSH_WINDOW:
         settle = f"did not settle in the {left:.2f} s the run lasted after it"
     elif push["settle_time"] is None:
-        settle = "did not settle within 2 s"
+        settle = f"did not settle within {PUSH_WINDOW:g} s"
     else:
         settle = f"settled in {push['settle_time']:.2f} s"
     return (

@@ -38,8 +38,7 @@ def check_horizon(horizon: int, period: float, step_period: float, owner: type) 
     horizon only tracks worse."""
     least = math.ceil(step_period / period - 1e-9)
     if horizon < least:
-        top = HORIZON_MAX
-        hint = f" (at most {top}: a longer sampling period)" if least > top else ""
+        hint = f" (at most {HORIZON_MAX}: a longer sampling period)" if least > HORIZON_MAX else ""
         raise InvalidParameter(
             "horizon",
             f"must cover one step (single + double support = {step_period:g} s): at least "

@@ -112,6 +112,13 @@ def _bad_cell(path: Path, header: list[str], numeric: list[int]) -> str:
     return f"{path}: does not parse as a table of numbers"
 
 
+def read_columns(path: Path) -> Columns:
+    """A result CSV's numeric columns by name (:func:`read_csv`); a missing one is a
+    damaged file (:class:`Columns`)."""
+    names, data = read_csv(path)
+    return Columns(path, {n: data[:, j] for j, n in enumerate(names)})
+
+
 class Columns(dict[str, np.ndarray]):
     """A result CSV's columns by name; a missing column is a damaged file (one line)."""
 

@@ -26,7 +26,7 @@ from zmpwalk.reference.support_polygon import (
     sole_corners_in_world,
     support_polygon,
 )
-from zmpwalk.results.files import Columns, read_csv
+from zmpwalk.results.files import read_columns
 from zmpwalk.simulation.log import DIRECTIONS
 
 Table = dict[str, np.ndarray]
@@ -34,8 +34,7 @@ Table = dict[str, np.ndarray]
 
 def read_table(path: Path) -> Table:
     """A result CSV as columns by name (numbers as float arrays, text as str arrays)."""
-    names, data = read_csv(path)
-    table: Table = Columns(path, {n: data[:, j] for j, n in enumerate(names)})
+    table: Table = read_columns(path)
     with open(path, encoding="utf-8", newline="") as fh:
         rows = list(csv.reader(fh))
     for j, name in enumerate(rows[0]):
@@ -46,19 +45,6 @@ def read_table(path: Path) -> Table:
 
 class _Figure:
     """Top view (world x-y) over x(t), y(t) and the ZMP margin m(t)."""
-
-    def landed(self, landings: list[dict[str, Any]], sole: SoleShape) -> None:
-        """Footprints as MuJoCo's soles stood where the live walker set them down
-        (landings.csv rows): dashed, recovery steps in purple."""
-        for row in landings:
-            pose = np.array([row[a] for a in ("x_sim", "y_sim", "yaw_sim")])
-            if not np.all(np.isfinite(pose)):
-                continue
-            colour = "purple" if row["recovery"] == "1" else "0.4"
-            self.top.add_patch(
-                Polygon(sole_corners_in_world(pose, sole), closed=True, fill=False, lw=1.0,
-                        ls="--", color=colour)
-            )  # fmt: skip
 
     def __init__(self, footsteps: list[dict[str, Any]], sole: SoleShape, title: str) -> None:
         self.fig = plt.figure(figsize=(12, 10), constrained_layout=True)
@@ -81,6 +67,18 @@ class _Figure:
         self.margin.set_xlabel("t [s]")
         self.margin.set_ylabel("ZMP margin [mm]\n(> 0 inside the support polygon)")
         self.margin.axhline(0.0, color="red", lw=0.8)
+
+    def landed(self, landings: Table, sole: SoleShape) -> None:
+        """Footprints as MuJoCo's soles stood where the live walker set them down
+        (landings.csv's columns): dashed, recovery steps in purple."""
+        poses = np.column_stack([landings[a] for a in ("x_sim", "y_sim", "yaw_sim")])
+        for pose, recovery in zip(poses, landings["recovery"], strict=True):
+            if not np.all(np.isfinite(pose)):
+                continue
+            self.top.add_patch(
+                Polygon(sole_corners_in_world(pose, sole), closed=True, fill=False, lw=1.0,
+                        ls="--", color="purple" if recovery == 1 else "0.4")
+            )  # fmt: skip
 
     def curve(self, t: np.ndarray, x: np.ndarray, y: np.ndarray, label: str, **style: Any) -> None:
         """A planar trajectory in the top view and against time."""
@@ -137,24 +135,15 @@ def plot_plan(run_dir: Path, path: Path) -> Path:
     return path
 
 
-def _landings(path: Path) -> list[dict[str, Any]]:
-    """landings.csv's rows, its poses as floats (none when the file is missing or holds
-    only its header); a cell that is no number is one line naming it."""
+def _landings(path: Path) -> Table | None:
+    """landings.csv as columns (:func:`read_table`; None when the file is missing or
+    holds only its header)."""
     if not path.is_file():
-        return []
-    from zmpwalk.exceptions import ResultFileError
-
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows: list[dict[str, Any]] = list(csv.DictReader(fh))
-    for n, row in enumerate(rows, start=2):
-        for a in ("x_sim", "y_sim", "yaw_sim"):
-            try:
-                row[a] = float(row[a])
-            except (KeyError, TypeError, ValueError):
-                raise ResultFileError(
-                    f"{path}: line {n}, column {a}: {row.get(a)!r} is not a number"
-                ) from None
-    return rows
+        return None
+    with open(path, encoding="utf-8") as fh:
+        if len(fh.readlines()) < 2:
+            return None
+    return read_table(path)
 
 
 def plot_simulation(run_dir: Path, path: Path) -> Path:
@@ -175,10 +164,10 @@ def plot_simulation(run_dir: Path, path: Path) -> Path:
     f.curve(t, sim["com_x"], sim["com_y"], "CoM (MuJoCo)", color="tab:orange", lw=2)
     f.margin.plot(t, 1e3 * sim["zmp_margin"], color="tab:green", lw=0.8, label="measured ZMP")
     landings = _landings(run_dir / "landings.csv")
-    if landings:
+    if landings is not None:
         f.landed(landings, sole)
-        kinds = {r["recovery"] for r in landings}
-        drawn = [t for k, t in (("0", "grey steps"), ("1", "purple recovery steps")) if k in kinds]
+        kinds = set(landings["recovery"].tolist())
+        drawn = [t for k, t in ((0, "grey steps"), (1, "purple recovery steps")) if k in kinds]
         f.top.set_title(f.top.get_title() + f"\nlanded (MuJoCo, dashed): {', '.join(drawn)}")
     for p in summary.get("pushes") or []:
         k = int(np.searchsorted(t, p["time"]))

@@ -103,8 +103,12 @@ class PushResponse:
     """from the push until the ZMP stays within the tolerance [s]; None if never"""
 
 
+PUSH_WINDOW = 2.0
+"""[s] a push's figures (settling among them) run this long past its end at most"""
+
+
 def push_response(
-    log: SimulationLog, window: float = 2.0, settle_tolerance: float = 0.01
+    log: SimulationLog, window: float = PUSH_WINDOW, settle_tolerance: float = 0.01
 ) -> list[PushResponse]:
     """What each push did: peak ZMP excursion, peak CoM deviation, time to settle, feet tilt.
 

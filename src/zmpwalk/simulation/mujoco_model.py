@@ -44,13 +44,14 @@ FLOOR_CELL = 0.25
 """side of one square of the floor's checker [m]"""
 
 
-def physics_steps(dt: float, timestep: float) -> int:
+def physics_steps(dt: float, timestep: float, owner: type | None = None) -> int:
     """Physics steps of ``timestep`` [s] per controller tick ``dt`` [s]; raises unless
-    ``dt`` is a whole multiple of it (the servo targets change at the ticks)."""
+    ``dt`` is a whole multiple of it (the servo targets change at the ticks); ``owner``:
+    the config whose field ``dt`` is."""
     n = round(dt / timestep)
     if n < 1 or abs(n * timestep - dt) > 1e-9:
         raise InvalidParameter(
-            "dt", f"must be a multiple of the physics step {timestep:g} s, got {dt:g}"
+            "dt", f"must be a multiple of the physics step {timestep:g} s, got {dt:g}", owner
         )
     return n
 

@@ -26,7 +26,7 @@ import numpy as np
 from zmpwalk.constants import SIDES
 from zmpwalk.footsteps.footstep import SoleShape
 from zmpwalk.reference.support_polygon import sole_corners_in_world, support_polygon
-from zmpwalk.results.files import Columns, read_csv
+from zmpwalk.results.files import read_columns
 
 CONTACT_FORCE = 10.0
 """a foot carrying more than this normal force [N] is in contact (as in the simulation)"""
@@ -82,11 +82,6 @@ class SceneFrame:
     pushes: list[tuple[np.ndarray, float]] = field(default_factory=list)  # (unit xy, impulse)
     base_sim: np.ndarray | None = None  # (7,) simulated base pose (x y z qx qy qz qw)
     margin: float | None = None  # signed ZMP margin to the support polygon [m]
-
-
-def _columns(path: Path) -> dict[str, np.ndarray]:
-    names, data = read_csv(path)
-    return Columns(path, {name: data[:, j] for j, name in enumerate(names)})
 
 
 def _text_column(path: Path, name: str) -> list[str] | None:
@@ -171,11 +166,11 @@ class RecordedRun:
         self.summary: dict[str, Any] = (
             json.loads(summary_path.read_text(encoding="utf-8")) if summary_path.is_file() else {}
         )
-        self.traj = _columns(traj_path)
+        self.traj = read_columns(traj_path)
         self.phase = _text_column(traj_path, "phase")
         joints_path, sim_path = self.dir / "joints.csv", self.dir / "sim.csv"
-        self.joints = _columns(joints_path) if joints_path.is_file() else None
-        self.sim = _columns(sim_path) if sim_path.is_file() else None
+        self.joints = read_columns(joints_path) if joints_path.is_file() else None
+        self.sim = read_columns(sim_path) if sim_path.is_file() else None
         self.robot = (
             robot if robot is not None else (_load_robot(self.summary) if self.joints else None)
         )
