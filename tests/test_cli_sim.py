@@ -104,12 +104,14 @@ def test_a_stand_that_steps_writes_where_its_feet_landed(tmp_path) -> None:
     steps = summary["recovery"]["recovery_steps"]
     assert len(steps) >= 2 and "landings.csv" in summary["units"]
     for path in summary["units"]["summary.json"]:  # each figure with a unit is in the summary
-        nodes = [summary]
+        nodes, lists = [summary], []
         for key in path.split("."):
-            nodes = [n[key.removesuffix("[]")] for n in nodes]
+            nodes = [n[key.removesuffix("[]")] for n in nodes]  # (KeyError: not there)
             if key.endswith("[]"):
+                lists.append(key)
                 nodes = [e for n in nodes for e in n]
-        assert nodes, path
+        # (a stand takes no settle pause: only a list may be empty)
+        assert nodes or lists == ["settle_pauses[]"], path
     import csv
 
     with open(out / "landings.csv", newline="") as fh:

@@ -421,3 +421,52 @@ def test_a_horizon_shorter_than_one_step_is_refused() -> None:
     k = (r.t > 3.0) & (r.t < 5.4)  # three strides under the command, well after the start
     speed = np.linalg.norm(np.diff(r.com[k], axis=0), axis=1).sum() / (r.t[k][-1] - r.t[k][0])
     assert speed == pytest.approx(math.hypot(0.3, 0.1), rel=0.15)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.05])
+def test_a_walking_recovery_that_catches_the_capture_point_stands_then_resumes(offset) -> None:
+    """A measured +0.4 m/s sideways push in a single support starts a walking recovery;
+    the estimate at the landing puts the capture point on the feet's midpoint, inside
+    their polygon: the walker stands on them, the command held. With the capture point
+    kept on the midpoint it walks on at the first replan after settle_time; kept
+    ``offset`` = 0.05 m from it (beyond settle_radius), 4 settle_time after it stopped."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    rc = RecoveryConfig(settle_margin=0.05)
+    w = OnlineWalker(recovery=rc)
+    w.set_command(0.2, 0.0, 0.0)
+    for _ in range(int(3.0 / 0.005)):
+        w.update()
+    while w.phase == "double":
+        w.update()
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4])))
+    w.update()
+    assert w.recovering
+    n = len(w.landings)
+    while len(w.landings) == n:
+        if w._pl is not None and w._pl - w._pk == 1:  # the landing tick: xi on the midpoint
+            stance, target = w.feet()[w.phase], w.planned_footsteps[0]
+            mid = 0.5 * (stance.position_in_world + target.position_in_world)
+            w.observe(CoMState(mid, np.zeros(2)))
+        else:
+            st = w.state
+            w.observe(CoMState(st[0], st[1]))
+        w.update()
+    assert w.settling and w.command == (0.2, 0.0, 0.0)  # held, not dropped
+    t0 = w.settle_pauses[-1].t_start
+    assert t0 == pytest.approx(w.landings[-1].t_land)
+    while w.settling:
+        f = w.feet()
+        mid = 0.5 * (f["left"].position_in_world + f["right"].position_in_world)
+        w.observe(CoMState(mid + np.array([0.0, offset]), np.zeros(2)))
+        tick = w.update()
+        if w.settling:
+            assert tick.phase == "double" and w.mode == "standing"
+            assert tick.com_vel[0] == pytest.approx(0.0, abs=0.05)  # not walking on
+    assert len(w.landings) == n + 1  # stood: no step while settling
+    held = w.settle_pauses[-1].t_resume - t0
+    least = rc.settle_time if offset < rc.settle_radius else 4.0 * rc.settle_time
+    T = w.config.sampling_period
+    assert least - 1e-9 <= held <= least + T + 1e-9
+    assert w.mode == "walking"

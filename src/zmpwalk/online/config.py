@@ -138,7 +138,10 @@ class RecoveryConfig(Config):
     whole multiples of the MPC sampling period. Recovery steps last ``single_support`` +
     ``double_support`` standing and ``walking_single_support`` + ``double_support``
     walking; standing, they end when a step lands beside the other foot, walking after
-    ``steps`` landings without a new trigger (the interrupted swing's included). A
+    ``steps`` landings without a new trigger (the interrupted swing's included), or at
+    a landing that leaves the capture point ``settle_margin`` inside both feet's polygon:
+    then (``settle``) the walker stands on its feet as they landed, holds the command
+    and takes it up again once settled (``settle_time``, ``settle_radius``). A
     standing step starts from rest beside the other foot and is short, so it can be
     quick; pushed sideways, the unloaded foot lifts at the trigger and steps in beside
     the loaded one in ``inner_single_support`` (low: ``inner_step_height``), then the
@@ -201,3 +204,20 @@ class RecoveryConfig(Config):
     steps: int = param(
         2, "walking: recovery steps after the last trigger", "", ge=1, integer=True, cli=False
     )
+    settle: bool = param(
+        True, "walking: once a recovery step lands with the capture point inside the support "
+        "polygon by settle_margin, stand on both feet until settled, then resume the command",
+        cli=False,
+    )  # fmt: skip
+    settle_margin: float = param(
+        0.1, "walking: a recovery step that lands with the capture point this far inside the "
+        "double support polygon ends the recovery standing", "m", gt=0.0, cli=False,
+    )  # fmt: skip
+    settle_time: float = param(
+        0.5, "walking: least time standing after a recovery before the command resumes", "s",
+        ge=0.0, cli=False,
+    )  # fmt: skip
+    settle_radius: float = param(
+        0.015, "walking: the command resumes once the capture point lies this close to the "
+        "feet's midpoint (or after 4 settle_time)", "m", gt=0.0, cli=False,
+    )  # fmt: skip

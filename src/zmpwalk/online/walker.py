@@ -89,6 +89,14 @@ class RecoveryStep(NamedTuple):
     yaw: float
 
 
+class SettlePause(NamedTuple):
+    """A stand after a walking recovery: from the landing that caught the capture point
+    [s] to when the command resumed [s] (None: still standing at the end)."""
+
+    t_start: float
+    t_resume: float | None
+
+
 class Landing(NamedTuple):
     """A footstep as it landed: time [s], side, sole centre (x, y) and yaw in world."""
 
@@ -186,6 +194,7 @@ class OnlineWalker:
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)
         self._estimate: CoMState | None = None
         self._recovering = 0  # recovery steps left (0: none)
+        self._paused_at: float | None = None  # standing after a walking recovery since [s]
         self._quick = False  # walking recovery with quick steps (a push out past the stance)
         self._t_trigger = 0.0
         self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
@@ -194,6 +203,8 @@ class OnlineWalker:
         self._z_rise = 0.0  # [m] a lengthened swing's lift over its quintic (at mid-time)
         self.recovery_steps: list[RecoveryStep] = []
         """every recovery step that landed, in order"""
+        self.settle_pauses: list[SettlePause] = []
+        """every stand after a walking recovery, in order"""
         self.triggers: list[tuple[float, str]] = []
         """(time [s], 'standing' or 'walking') of each recovery trigger"""
         self.n_feedback = 0
@@ -242,7 +253,7 @@ class OnlineWalker:
         self._from_mid = True
         self._pk = 0
         self._pl: int | None = None
-        self._command = (0.0, 0.0, 0.0)
+        self._command = self._wanted = (0.0, 0.0, 0.0)
         self._target: Footstep | None = None
         self._swing_coef = np.zeros((6, 3))
         self._swing_t0 = 0
@@ -294,11 +305,20 @@ class OnlineWalker:
                     f"|{name}| = {abs(v):g} {unit} exceeds {name}_max = {vmax:.4g} {unit} ({text})",
                 )
             values.append(v)
-        self._command = (values[0], values[1], values[2])
+        self._wanted = (values[0], values[1], values[2])
+        if self._paused_at is None:
+            self._command = self._wanted
 
     @property
     def command(self) -> tuple[float, float, float]:
-        return self._command
+        """The commanded (vx, vy, wz) [m/s, m/s, rad/s], heading frame (held at zero while
+        the walker settles after a recovery: :attr:`settling`)."""
+        return self._wanted
+
+    @property
+    def settling(self) -> bool:
+        """Whether the walker stands after a walking recovery, the command on hold."""
+        return self._paused_at is not None
 
     # ------------------------------------------------------------------ state
     @property
@@ -553,6 +573,7 @@ class OnlineWalker:
             assert self._target is not None
             new = self._target
             old_stance = self._stance
+            settle = False
             self._other, self._stance = old_stance, new
             self._feet[new.side] = new
             self.landings.append(Landing(self.t, new.side, new.x, new.y, new.yaw))
@@ -562,7 +583,8 @@ class OnlineWalker:
                 )
                 if self._command != (0.0, 0.0, 0.0):
                     self._recovering -= 1
-                    if not self._recovering:
+                    settle = self._captured()
+                    if not self._recovering or settle:
                         self._end_recovery()
             self._z_coef = None
             self._apex = None
@@ -571,7 +593,9 @@ class OnlineWalker:
             self._kind = "ds"
             self._from_mid = False
             self._pk, self._pl = 0, self._n_ds * s
-            if self._command == (0.0, 0.0, 0.0) and self._side_by_side(old_stance, new):
+            if settle:
+                self._settle()
+            elif self._command == (0.0, 0.0, 0.0) and self._side_by_side(old_stance, new):
                 self._mode = "stopping"
         elif self._mode == "walking":
             self._kind = "ss"
@@ -587,6 +611,46 @@ class OnlineWalker:
             self._pk, self._pl = 0, None
             if self._recovering:
                 self._end_recovery()
+
+    def _captured(self) -> bool:
+        """Whether the estimated capture point lies inside the double support polygon (the
+        feet now on the ground) by ``settle_margin``: the recovery has caught it."""
+        rc = self.recovery
+        if rc is None or not rc.settle or self._estimate is None:
+            return False
+        xi = self.capture_point(self._estimate)
+        f = self._feet
+        lf = np.array([f["left"].x, f["left"].y, 0.0, f["left"].yaw])
+        rf = np.array([f["right"].x, f["right"].y, 0.0, f["right"].yaw])
+        poly = support_polygon(lf, rf, "double", self.sole)
+        return signed_distance_inside(xi, poly) >= rc.settle_margin
+
+    def _settle(self) -> None:
+        """Stand on both feet where they landed, the command on hold until :meth:`_resume`."""
+        self._paused_at = self.t
+        self.settle_pauses.append(SettlePause(self.t, None))
+        self._command = (0.0, 0.0, 0.0)
+        self._mode, self._kind = "standing", "ds"
+        self._pk, self._pl = 0, None
+
+    def _resume(self) -> None:
+        """Take up the command again once settled: standing at least ``settle_time``
+        with the capture point within ``settle_radius`` of the feet's midpoint, or
+        standing 4 ``settle_time``."""
+        rc = self.recovery
+        assert rc is not None and self._paused_at is not None
+        if self._mode != "standing" or self._recovering:
+            return
+        held = self.t - self._paused_at
+        if held < rc.settle_time - 1e-9:
+            return
+        xi = self.capture_point(self._estimate) if self._estimate is not None else self._x[0]
+        mid = 0.5 * (self._feet["left"].position_in_world + self._feet["right"].position_in_world)
+        if np.linalg.norm(xi - mid) > rc.settle_radius and held < 4.0 * rc.settle_time:
+            return
+        self._paused_at = None
+        self.settle_pauses[-1] = SettlePause(self.settle_pauses[-1].t_start, self.t)
+        self._command = self._wanted
 
     def _side_by_side(self, stance: Footstep, new: Footstep) -> bool:
         c, s = math.cos(stance.yaw), math.sin(stance.yaw)
@@ -656,6 +720,8 @@ class OnlineWalker:
 
     def _replan(self) -> None:
         cfg = self.config
+        if self._paused_at is not None:
+            self._resume()
         if self._mode == "standing" and self._command != (0.0, 0.0, 0.0):
             self._start_walking()
             if self._recovering:  # a command after standing recovery: nominal steps
