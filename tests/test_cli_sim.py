@@ -110,8 +110,8 @@ def test_a_stand_that_steps_writes_where_its_feet_landed(tmp_path) -> None:
             if key.endswith("[]"):
                 lists.append(key)
                 nodes = [e for n in nodes for e in n]
-        # (a stand takes no settle pause: only a list may be empty)
-        assert nodes or lists == ["settle_pauses[]"], path
+        # (a stand takes no recovery stand: only that list may be empty)
+        assert nodes or lists == ["recovery_stands[]"], path
     import csv
 
     with open(out / "landings.csv", newline="") as fh:
@@ -136,7 +136,8 @@ def test_a_stand_that_steps_writes_where_its_feet_landed(tmp_path) -> None:
 
 def test_an_online_walk_pushed_marks_its_recovery_steps_among_its_landings(tmp_path) -> None:
     """25 N s along x early in a single support of a 0.2 m/s walk: landings.csv holds the
-    walk's steps (recovery 0) and the recovery steps (1), these as summary.json lists them."""
+    walk's steps (recovery 0) and the recovery steps (1), these as summary.json lists them;
+    the walker stands from a recovery step's landing, and the console says so."""
     out = tmp_path / "walk"
     args = ["walk", "--velocity", "0.2,0,0", "--duration", "5", "--push-time", "3.1"]
     args += ["--push-impulse", "25", "--push-direction", "x", "--no-video", "--no-report"]
@@ -146,8 +147,13 @@ def test_an_online_walk_pushed_marks_its_recovery_steps_among_its_landings(tmp_p
 
     with open(out / "landings.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    steps = json.loads((out / "summary.json").read_text())["recovery"]["recovery_steps"]
+    recovery = json.loads((out / "summary.json").read_text())["recovery"]
+    steps = recovery["recovery_steps"]
     assert steps and {r["recovery"] for r in rows} == {"0", "1"}
+    stand = recovery["recovery_stands"][0]
+    landed = [float(r["t_land"]) for r in rows if r["recovery"] == "1"]
+    assert min(abs(stand["t_start"] - t) for t in landed) < 1e-4
+    assert f"stood after the recovery from {stand['t_start']:.2f} s" in result.output
     marked = [(r["side"], round(float(r["t_land"]), 4)) for r in rows if r["recovery"] == "1"]
     assert marked == [(s["side"], round(s["t_land"], 4)) for s in steps]
     times = [float(r["t_land"]) for r in rows]

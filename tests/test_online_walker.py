@@ -228,6 +228,18 @@ def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
         assert info.value.field == f"recovery.{name}" and "whole multiple" in str(info.value)
 
 
+def test_a_stand_margin_not_beyond_the_standing_trigger_is_refused() -> None:
+    """Standing after a recovery with the capture point no deeper than capture_margin
+    would start a standing recovery at once."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    with pytest.raises(InvalidParameter) as info:
+        RecoveryConfig(stand_margin=0.05, capture_margin=0.05)
+    assert info.value.field == "stand_margin" and "capture_margin = 0.05 m" in str(info.value)
+    assert RecoveryConfig(stand_margin=0.05, capture_margin=0.04).stand_margin == 0.05
+    assert not RecoveryConfig(stand_after_capture=False, stand_margin=0.05).stand_after_capture
+
+
 def test_command_file(tmp_path) -> None:
     good = tmp_path / "cmd.csv"
     good.write_text("t,vx,vy,wz\n0,0.2,0,0\n2.5,0,0.1,0\n")
@@ -423,29 +435,27 @@ def test_a_horizon_shorter_than_one_step_is_refused() -> None:
     assert speed == pytest.approx(math.hypot(0.3, 0.1), rel=0.15)
 
 
-@pytest.mark.parametrize("offset", [0.0, 0.05])
-def test_a_walking_recovery_that_catches_the_capture_point_stands_then_resumes(offset) -> None:
-    """A measured +0.4 m/s sideways push in a single support starts a walking recovery;
-    the estimate at the landing puts the capture point on the feet's midpoint, inside
-    their polygon: the walker stands on them, the command held. With the capture point
-    kept on the midpoint it walks on at the first replan after settle_time; kept
-    ``offset`` = 0.05 m from it (beyond settle_radius), 4 settle_time after it stopped."""
-    from zmpwalk.online.config import RecoveryConfig
-
-    rc = RecoveryConfig(settle_margin=0.05)
+def _held_after_a_recovery(rc) -> OnlineWalker:
+    """A walker at 0.2 m/s pushed sideways (a measured +0.4 m/s) in a single support,
+    whose estimate at the recovery's first landing puts the capture point on the
+    midpoint of the feet it lands on: it stands there, the command on hold."""
     w = OnlineWalker(recovery=rc)
     w.set_command(0.2, 0.0, 0.0)
     for _ in range(int(3.0 / 0.005)):
         w.update()
-    while w.phase == "double":
+    for _ in range(200):
+        if w.phase != "double":
+            break
         w.update()
     st = w.state
     w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4])))
     w.update()
     assert w.recovering
     n = len(w.landings)
-    while len(w.landings) == n:
-        if w._pl is not None and w._pl - w._pk == 1:  # the landing tick: xi on the midpoint
+    for _ in range(200):
+        if len(w.landings) > n:
+            break
+        if w._pl is not None and w._pl - w._pk == 1:  # the landing tick
             stance, target = w.feet()[w.phase], w.planned_footsteps[0]
             mid = 0.5 * (stance.position_in_world + target.position_in_world)
             w.observe(CoMState(mid, np.zeros(2)))
@@ -453,20 +463,80 @@ def test_a_walking_recovery_that_catches_the_capture_point_stands_then_resumes(o
             st = w.state
             w.observe(CoMState(st[0], st[1]))
         w.update()
-    assert w.settling and w.command == (0.2, 0.0, 0.0)  # held, not dropped
-    t0 = w.settle_pauses[-1].t_start
-    assert t0 == pytest.approx(w.landings[-1].t_land)
-    while w.settling:
-        f = w.feet()
-        mid = 0.5 * (f["left"].position_in_world + f["right"].position_in_world)
-        w.observe(CoMState(mid + np.array([0.0, offset]), np.zeros(2)))
+    assert w.command_on_hold and w.active_command == (0.0, 0.0, 0.0)
+    assert w.command == (0.2, 0.0, 0.0)  # held, not dropped
+    assert w.recovery_stands[-1].t_start == pytest.approx(w.landings[-1].t_land)
+    return w
+
+
+def _midpoint(w: OnlineWalker) -> np.ndarray:
+    f = w.feet()
+    return 0.5 * (f["left"].position_in_world + f["right"].position_in_world)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.05])
+def test_a_walking_recovery_that_catches_the_capture_point_stands_then_resumes(offset) -> None:
+    """Standing after the catching landing: with the capture point kept on the feet's
+    midpoint the walk resumes at the first replan after stand_time; kept ``offset`` =
+    0.05 m from it (beyond resume_radius), 4 stand_time after the landing. It stands
+    still meanwhile (no step, the CoM at rest)."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    rc = RecoveryConfig()
+    w = _held_after_a_recovery(rc)
+    n, t0 = len(w.landings), w.recovery_stands[-1].t_start
+    for _ in range(int(5.0 * rc.stand_time / 0.005)):
+        if not w.command_on_hold:
+            break
+        w.observe(CoMState(_midpoint(w) + np.array([0.0, offset]), np.zeros(2)))
         tick = w.update()
-        if w.settling:
-            assert tick.phase == "double" and w.mode == "standing"
-            assert tick.com_vel[0] == pytest.approx(0.0, abs=0.05)  # not walking on
-    assert len(w.landings) == n + 1  # stood: no step while settling
-    held = w.settle_pauses[-1].t_resume - t0
-    least = rc.settle_time if offset < rc.settle_radius else 4.0 * rc.settle_time
-    T = w.config.sampling_period
-    assert least - 1e-9 <= held <= least + T + 1e-9
-    assert w.mode == "walking"
+        if w.command_on_hold:
+            assert tick.phase == "double" and w.mode in ("stopping", "standing")
+            assert np.linalg.norm(tick.com_vel[:2]) < 0.1  # (walking: 0.2 m/s)
+    assert len(w.landings) == n  # stood: no step
+    stand = w.recovery_stands[-1]
+    settled = offset < rc.resume_radius
+    assert stand.ended == ("settled" if settled else "timed out")
+    least = rc.stand_time if settled else 4.0 * rc.stand_time
+    assert least - 1e-9 <= stand.t_end - t0 <= least + w.config.sampling_period + 1e-9
+    assert w.mode == "walking" and w.active_command == (0.2, 0.0, 0.0)
+
+
+def test_commands_set_while_standing_after_a_recovery() -> None:
+    """The last command set while on hold is the one taken up; a zero command steps the
+    feet (where the recovery left them) side by side and the walker stands."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    w = _held_after_a_recovery(RecoveryConfig())
+    w.set_command(0.1, 0.0, 0.0)
+    w.set_command(0.0, 0.0, 0.0)  # the last one counts
+    f = w.feet()
+    wide = abs(f["left"].y - f["right"].y)
+    for _ in range(int(6.0 / 0.005)):
+        w.observe(CoMState(*w.state[:2]))
+        w.update()
+    assert not w.command_on_hold and w.recovery_stands[-1].ended == "settled"
+    assert w.mode == "standing"
+    f = w.feet()
+    assert abs(abs(f["left"].y - f["right"].y) - w.config.step_width) < 0.05 < abs(wide - 0.2)
+    assert abs(f["left"].x - f["right"].x) < 0.05
+
+
+def test_a_push_while_standing_after_a_recovery_ends_the_hold_with_a_step() -> None:
+    """A capture point at the support polygon's edge while on hold starts a standing
+    recovery (the foot away from it first) and takes the command up again."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    w = _held_after_a_recovery(RecoveryConfig())
+    for _ in range(40):  # through the transfer, standing
+        w.observe(CoMState(_midpoint(w), np.zeros(2)))
+        w.update()
+    assert w.command_on_hold and w.mode == "standing"
+    poly = w.support_polygon()
+    xi = np.array([poly[:, 0].max() + 0.05, _midpoint(w)[1]])  # past the front edge
+    w.observe(CoMState(xi, np.zeros(2)))
+    w.update()
+    stand = w.recovery_stands[-1]
+    assert stand.ended == "pushed" and stand.t_end == pytest.approx(w.t - 0.005)
+    assert w.triggers[-1][1] == "standing" and w.recovering
+    assert w.active_command == (0.2, 0.0, 0.0)

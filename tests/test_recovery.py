@@ -179,34 +179,34 @@ def _inside_hull(point: np.ndarray, prints, sole) -> float:
 def test_walking_push_caught_then_the_walker_stands_and_resumes_the_command(bundled, mj):
     """25 N s towards -y late in a right single support at 0.2 m/s. The swing foot lands
     beside the stance foot and the right foot steps out, which catches the capture
-    point; walking on from there (settle off) the CoM swings back past the left foot,
+    point; walking on from there (stand_after_capture off) the CoM swings back past the left foot,
     where the next step, the right foot's, cannot go (legs never cross): a fall. With
-    settling the walker stands on its feet as they landed once the capture point lies
-    inside their hull by settle_margin, and resumes the command when settled."""
+    stand_after_capture the walker stands on its feet as they landed once the capture point lies
+    inside their hull by stand_margin, and resumes the command when settled."""
     t = 0.6 + 3 * 0.8 + 0.5
     push = (Push(t, 25.0, "-y"),)
-    assert simulate_source(live(bundled, 0.2, 8.0, settle=False), bundled, pushes=push, mj=mj).fell
+    assert simulate_source(
+        live(bundled, 0.2, 8.0, stand_after_capture=False), bundled, pushes=push, mj=mj
+    ).fell
     src = live(bundled, 0.2, 8.0)
     log = simulate_source(src, bundled, pushes=push, mj=mj)
     assert not log.fell
     w, rc = src.walker, RecoveryConfig()
-    (pause,) = w.settle_pauses
-    assert pause.t_resume is not None and pause.t_resume - pause.t_start >= rc.settle_time - 1e-9
-    caught = [f for f in w.landings if f.t_land <= pause.t_start][-2:]
-    assert caught[-1].t_land == pytest.approx(pause.t_start)
+    (stand,) = w.recovery_stands
+    assert stand.ended == "settled" and stand.t_end - stand.t_start >= rc.stand_time - 1e-9
+    caught = [f for f in w.landings if f.t_land <= stand.t_start][-2:]
+    assert caught[-1].t_land == pytest.approx(stand.t_start)
     omega = math.sqrt(9.81 / bundled.description.com_height)
-    k = round(pause.t_start / 0.005)
+    k = round(stand.t_start / 0.005)
     xi = log.com_true[k, :2] + log.com_vel_true[k] / omega
     hull = _inside_hull(
         xi, [(f.x, f.y, f.yaw) for f in caught], bundled.description.soles["left"].shape
     )
-    print(
-        f"capture point {hull:.3f} m inside the hull; stood {pause.t_resume - pause.t_start:.2f} s"
-    )
-    assert hull > 0.5 * rc.settle_margin  # the true capture point, well inside
-    assert not any(pause.t_start < f.t_land < pause.t_resume for f in w.landings)  # stood
-    assert w.mode == "walking" and not w.settling
-    k1 = round((pause.t_resume + 1.5) / 0.005)
+    print(f"capture point {hull:.3f} m inside the hull; stood {stand.t_end - stand.t_start:.2f} s")
+    assert hull > 0.5 * rc.stand_margin  # the true capture point, well inside
+    assert not any(stand.t_start < f.t_land < stand.t_end for f in w.landings)  # stood
+    assert w.mode == "walking" and not w.command_on_hold
+    k1 = round((stand.t_end + 1.5) / 0.005)
     v = (log.com_true[-1, 0] - log.com_true[k1, 0]) / (log.t[-1] - log.t[k1])
     assert v == pytest.approx(0.2, abs=0.05)  # walking on at the command
 

@@ -188,9 +188,9 @@ class RecoveryReport:
     (0: it stayed inside)"""
     min_capture_point_margin: float
     """least signed distance of the estimated capture point inside the support polygon [m]"""
-    settle_pauses: tuple[Any, ...] = ()
-    """stands after walking recoveries: :class:`~zmpwalk.online.walker.SettlePause`
-    (t_start [s], t_resume [s] or None)"""
+    stands: tuple[Any, ...] = ()
+    """stands after walking recoveries, the command on hold:
+    :class:`~zmpwalk.online.walker.RecoveryStand` (t_start [s], t_end [s], ended)"""
     landings: tuple[Any, ...] = ()
     """every footprint the live walker set down in the closed loop, recovery steps among
     them: :class:`~zmpwalk.online.walker.Landing` (t_land [s], side, x, y [m], yaw [rad],
@@ -207,7 +207,7 @@ class RecoveryReport:
             "n_feedback_replans": self.n_feedback,
             "max_capture_point_excursion": self.max_capture_point_excursion,
             "min_capture_point_margin": self.min_capture_point_margin,
-            "settle_pauses": [p._asdict() for p in self.settle_pauses],
+            "recovery_stands": [p._asdict() for p in self.stands],
         }
 
 
@@ -228,7 +228,7 @@ def recovery_report(source: Any, n_ticks: int) -> RecoveryReport:
         n_feedback=w.n_feedback,
         max_capture_point_excursion=max(0.0, -least) if m.size else 0.0,
         min_capture_point_margin=least,
-        settle_pauses=tuple(w.settle_pauses),
+        stands=tuple(w.recovery_stands),
         landings=tuple(w.landings),
     )
 

@@ -123,10 +123,10 @@ def report_simulation(summary: dict[str, Any]) -> None:
     if steps:
         landed = ", ".join(f"{r['side']} at {r['t_land']:.2f} s" for r in steps)
         out_console.print(f"  {len(steps)} recovery steps: {landed} (landings.csv)")
-    for pause in (summary.get("recovery") or {}).get("settle_pauses") or []:
-        end = pause["t_resume"]
-        until = f"resumed the command at {end:.2f} s" if end is not None else "stood to the end"
-        out_console.print(f"  stood after the recovery from {pause['t_start']:.2f} s, {until}")
+    for stand in (summary.get("recovery") or {}).get("recovery_stands") or []:
+        end = stand["t_end"]
+        until = f"to {end:.2f} s ({stand['ended']})" if end is not None else "to the end"
+        out_console.print(f"  stood after the recovery from {stand['t_start']:.2f} s {until}")
     for push in s["pushes"]:
         out_console.print("  " + _push_line(push, summary["command"], s))
     if summary.get("video_note"):

@@ -2,7 +2,7 @@
 
 from zmpwalk.online.config import BACKENDS, FixedPlanConfig, QpMpcConfig
 from zmpwalk.online.errors import CommandFileError, QpInfeasible, QpSolveError
-from zmpwalk.online.walker import CoMState, Landing, OnlineWalker, SettlePause, WalkerTick
+from zmpwalk.online.walker import CoMState, Landing, OnlineWalker, RecoveryStand, WalkerTick
 
 __all__ = [
     "BACKENDS",
@@ -14,6 +14,6 @@ __all__ = [
     "QpInfeasible",
     "QpMpcConfig",
     "QpSolveError",
-    "SettlePause",
+    "RecoveryStand",
     "WalkerTick",
 ]

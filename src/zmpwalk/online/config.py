@@ -139,9 +139,9 @@ class RecoveryConfig(Config):
     ``double_support`` standing and ``walking_single_support`` + ``double_support``
     walking; standing, they end when a step lands beside the other foot, walking after
     ``steps`` landings without a new trigger (the interrupted swing's included), or at
-    a landing that leaves the capture point ``settle_margin`` inside both feet's polygon:
-    then (``settle``) the walker stands on its feet as they landed, holds the command
-    and takes it up again once settled (``settle_time``, ``settle_radius``). A
+    a landing that leaves the capture point ``stand_margin`` inside both feet's polygon:
+    then (``stand_after_capture``) the walker stands on its feet as they landed, holds
+    the command and takes it up again once settled (``stand_time``, ``resume_radius``). A
     standing step starts from rest beside the other foot and is short, so it can be
     quick; pushed sideways, the unloaded foot lifts at the trigger and steps in beside
     the loaded one in ``inner_single_support`` (low: ``inner_step_height``), then the
@@ -204,20 +204,30 @@ class RecoveryConfig(Config):
     steps: int = param(
         2, "walking: recovery steps after the last trigger", "", ge=1, integer=True, cli=False
     )
-    settle: bool = param(
-        True, "walking: once a recovery step lands with the capture point inside the support "
-        "polygon by settle_margin, stand on both feet until settled, then resume the command",
+    stand_after_capture: bool = param(
+        True, "walking: once a recovery step lands with the capture point stand_margin "
+        "inside both feet's polygon, stand on them, the command on hold, until settled",
         cli=False,
     )  # fmt: skip
-    settle_margin: float = param(
-        0.1, "walking: a recovery step that lands with the capture point this far inside the "
-        "double support polygon ends the recovery standing", "m", gt=0.0, cli=False,
+    stand_margin: float = param(
+        0.1, "walking: how far inside both feet's polygon a recovery step must land the "
+        "capture point to end the recovery standing (more than capture_margin; at most "
+        "half the sole length, the deepest point of two soles side by side)", "m", gt=0.0,
+        cli=False,
     )  # fmt: skip
-    settle_time: float = param(
+    stand_time: float = param(
         0.5, "walking: least time standing after a recovery before the command resumes", "s",
         ge=0.0, cli=False,
     )  # fmt: skip
-    settle_radius: float = param(
+    resume_radius: float = param(
         0.015, "walking: the command resumes once the capture point lies this close to the "
-        "feet's midpoint (or after 4 settle_time)", "m", gt=0.0, cli=False,
+        "feet's midpoint (or after 4 stand_time)", "m", gt=0.0, cli=False,
     )  # fmt: skip
+
+    def check(self) -> None:
+        if self.stand_after_capture and self.stand_margin <= self.capture_margin:
+            raise InvalidParameter(
+                "stand_margin",
+                f"must exceed capture_margin = {self.capture_margin:g} m (standing, a capture "
+                f"point that close to the edge starts a step), got {self.stand_margin:g}",
+            )

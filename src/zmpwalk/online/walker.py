@@ -89,12 +89,16 @@ class RecoveryStep(NamedTuple):
     yaw: float
 
 
-class SettlePause(NamedTuple):
-    """A stand after a walking recovery: from the landing that caught the capture point
-    [s] to when the command resumed [s] (None: still standing at the end)."""
+class RecoveryStand(NamedTuple):
+    """A stand after a walking recovery, the command on hold: from the landing that
+    caught the capture point [s] to its end [s], and how it ended: 'settled' (the
+    capture point near the feet's midpoint), 'timed out' (4 ``stand_time``) or 'pushed'
+    (a standing recovery step started). ``t_end`` and ``ended`` None: standing at the
+    end of the run."""
 
     t_start: float
-    t_resume: float | None
+    t_end: float | None
+    ended: str | None
 
 
 class Landing(NamedTuple):
@@ -194,7 +198,7 @@ class OnlineWalker:
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)
         self._estimate: CoMState | None = None
         self._recovering = 0  # recovery steps left (0: none)
-        self._paused_at: float | None = None  # standing after a walking recovery since [s]
+        self._held_since: float | None = None  # [s] the command on hold (standing) since
         self._quick = False  # walking recovery with quick steps (a push out past the stance)
         self._t_trigger = 0.0
         self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
@@ -203,7 +207,7 @@ class OnlineWalker:
         self._z_rise = 0.0  # [m] a lengthened swing's lift over its quintic (at mid-time)
         self.recovery_steps: list[RecoveryStep] = []
         """every recovery step that landed, in order"""
-        self.settle_pauses: list[SettlePause] = []
+        self.recovery_stands: list[RecoveryStand] = []
         """every stand after a walking recovery, in order"""
         self.triggers: list[tuple[float, str]] = []
         """(time [s], 'standing' or 'walking') of each recovery trigger"""
@@ -306,19 +310,24 @@ class OnlineWalker:
                 )
             values.append(v)
         self._wanted = (values[0], values[1], values[2])
-        if self._paused_at is None:
+        if self._held_since is None:
             self._command = self._wanted
 
     @property
     def command(self) -> tuple[float, float, float]:
-        """The commanded (vx, vy, wz) [m/s, m/s, rad/s], heading frame (held at zero while
-        the walker settles after a recovery: :attr:`settling`)."""
+        """The last command set, (vx, vy, wz) [m/s, m/s, rad/s] in the heading frame (what
+        the walker executes: :attr:`active_command`)."""
         return self._wanted
 
     @property
-    def settling(self) -> bool:
+    def active_command(self) -> tuple[float, float, float]:
+        """The command the walker executes: :attr:`command`, or zero while it is on hold."""
+        return self._command
+
+    @property
+    def command_on_hold(self) -> bool:
         """Whether the walker stands after a walking recovery, the command on hold."""
-        return self._paused_at is not None
+        return self._held_since is not None
 
     # ------------------------------------------------------------------ state
     @property
@@ -411,6 +420,8 @@ class OnlineWalker:
         poly = self.support_polygon()
         if signed_distance_inside(xi, poly) >= rc.capture_margin:
             return
+        if self._held_since is not None:  # pushed while standing after a recovery
+            self._end_hold("pushed")
         self.set_state(self._estimate)
         self.n_feedback += 1
         mid = 0.5 * (self._feet["left"].position_in_world + self._feet["right"].position_in_world)
@@ -573,7 +584,7 @@ class OnlineWalker:
             assert self._target is not None
             new = self._target
             old_stance = self._stance
-            settle = False
+            stand = False
             self._other, self._stance = old_stance, new
             self._feet[new.side] = new
             self.landings.append(Landing(self.t, new.side, new.x, new.y, new.yaw))
@@ -583,8 +594,8 @@ class OnlineWalker:
                 )
                 if self._command != (0.0, 0.0, 0.0):
                     self._recovering -= 1
-                    settle = self._captured()
-                    if not self._recovering or settle:
+                    stand = self._captured()
+                    if not self._recovering or stand:
                         self._end_recovery()
             self._z_coef = None
             self._apex = None
@@ -593,8 +604,8 @@ class OnlineWalker:
             self._kind = "ds"
             self._from_mid = False
             self._pk, self._pl = 0, self._n_ds * s
-            if settle:
-                self._settle()
+            if stand:
+                self._stand()
             elif self._command == (0.0, 0.0, 0.0) and self._side_by_side(old_stance, new):
                 self._mode = "stopping"
         elif self._mode == "walking":
@@ -613,44 +624,50 @@ class OnlineWalker:
                 self._end_recovery()
 
     def _captured(self) -> bool:
-        """Whether the estimated capture point lies inside the double support polygon (the
-        feet now on the ground) by ``settle_margin``: the recovery has caught it."""
+        """Whether the estimated capture point lies ``stand_margin`` inside the double
+        support polygon of the feet now on the ground: the recovery has caught it."""
         rc = self.recovery
-        if rc is None or not rc.settle or self._estimate is None:
+        if rc is None or not rc.stand_after_capture or self._estimate is None:
             return False
-        xi = self.capture_point(self._estimate)
         f = self._feet
         lf = np.array([f["left"].x, f["left"].y, 0.0, f["left"].yaw])
         rf = np.array([f["right"].x, f["right"].y, 0.0, f["right"].yaw])
         poly = support_polygon(lf, rf, "double", self.sole)
-        return signed_distance_inside(xi, poly) >= rc.settle_margin
+        return signed_distance_inside(self.capture_point(self._estimate), poly) >= rc.stand_margin
 
-    def _settle(self) -> None:
-        """Stand on both feet where they landed, the command on hold until :meth:`_resume`."""
-        self._paused_at = self.t
-        self.settle_pauses.append(SettlePause(self.t, None))
+    def _stand(self) -> None:
+        """Stop on the feet as they landed (the ZMP's transfer to their midpoint first),
+        the command on hold until :meth:`_resume`."""
+        self._held_since = self.t
+        self.recovery_stands.append(RecoveryStand(self.t, None, None))
         self._command = (0.0, 0.0, 0.0)
-        self._mode, self._kind = "standing", "ds"
-        self._pk, self._pl = 0, None
+        self._mode = "stopping"
+
+    def _end_hold(self, how: str) -> None:
+        self._held_since = None
+        self.recovery_stands[-1] = self.recovery_stands[-1]._replace(t_end=self.t, ended=how)
+        self._command = self._wanted
 
     def _resume(self) -> None:
-        """Take up the command again once settled: standing at least ``settle_time``
-        with the capture point within ``settle_radius`` of the feet's midpoint, or
-        standing 4 ``settle_time``."""
+        """Take the command up again once settled: standing at least ``stand_time`` with
+        the capture point within ``resume_radius`` of the feet's midpoint, or standing
+        4 ``stand_time``. The foot away from the capture point (the unloaded one) steps
+        first; a zero command steps the feet side by side."""
         rc = self.recovery
-        assert rc is not None and self._paused_at is not None
-        if self._mode != "standing" or self._recovering:
+        assert rc is not None and self._held_since is not None
+        held = self.t - self._held_since
+        if self._mode != "standing" or held < rc.stand_time - 1e-9:
             return
-        held = self.t - self._paused_at
-        if held < rc.settle_time - 1e-9:
+        xi = self.capture_point(self._estimate)
+        f = self._feet
+        left, right = f["left"].position_in_world, f["right"].position_in_world
+        settled = float(np.linalg.norm(xi - 0.5 * (left + right))) <= rc.resume_radius
+        if not settled and held < 4.0 * rc.stand_time - 1e-9:
             return
-        xi = self.capture_point(self._estimate) if self._estimate is not None else self._x[0]
-        mid = 0.5 * (self._feet["left"].position_in_world + self._feet["right"].position_in_world)
-        if np.linalg.norm(xi - mid) > rc.settle_radius and held < 4.0 * rc.settle_time:
-            return
-        self._paused_at = None
-        self.settle_pauses[-1] = SettlePause(self.settle_pauses[-1].t_start, self.t)
-        self._command = self._wanted
+        self._end_hold("settled" if settled else "timed out")
+        if self._command != (0.0, 0.0, 0.0) or not self._side_by_side(f["right"], f["left"]):
+            away = np.linalg.norm(left - xi) > np.linalg.norm(right - xi)
+            self._start_walking("left" if away else "right")
 
     def _side_by_side(self, stance: Footstep, new: Footstep) -> bool:
         c, s = math.cos(stance.yaw), math.sin(stance.yaw)
@@ -720,7 +737,7 @@ class OnlineWalker:
 
     def _replan(self) -> None:
         cfg = self.config
-        if self._paused_at is not None:
+        if self._held_since is not None:
             self._resume()
         if self._mode == "standing" and self._command != (0.0, 0.0, 0.0):
             self._start_walking()

@@ -109,9 +109,9 @@ RUN_SUMMARY: dict[str, str] = {
     "recovery.max_capture_point_excursion": "m: largest distance of the estimated capture "
     "point outside the support polygon",
     "recovery.min_capture_point_margin": "m: least signed distance of it inside",
-    "recovery.settle_pauses[].t_start": "s: a walking recovery's catching step landed; "
-    "the walker stands",
-    "recovery.settle_pauses[].t_resume": "s: the command resumed (null: still standing)",
+    "recovery.recovery_stands[].t_start": "s: a walking recovery's catching step landed; "
+    "the walker stands, the command on hold",
+    "recovery.recovery_stands[].t_end": "s: the stand ended (null: standing at the end)",
 }
 """summary.json's figures of a walk or stand, by dotted path ([] : each list entry)"""
 
