@@ -485,15 +485,24 @@ def test_a_walking_recovery_that_catches_the_capture_point_stands_then_resumes(o
     rc = RecoveryConfig()
     w = _held_after_a_recovery(rc)
     n, t0 = len(w.landings), w.recovery_stands[-1].t_start
+    old = w.landings[-2]  # the stance the recovery step landed beside
+    zmp = [w.zmp_target()]
     for _ in range(int(5.0 * rc.stand_time / 0.005)):
         if not w.command_on_hold:
             break
         w.observe(CoMState(_midpoint(w) + np.array([0.0, offset]), np.zeros(2)))
         tick = w.update()
+        zmp.append(w.zmp_target())
         if w.command_on_hold:
             assert tick.phase == "double" and w.mode in ("stopping", "standing")
             assert np.linalg.norm(tick.com_vel[:2]) < 0.1  # (walking: 0.2 m/s)
     assert len(w.landings) == n  # stood: no step
+    # the ZMP target moves from the old stance to the feet's midpoint over the transfer
+    zmp = np.array(zmp)
+    np.testing.assert_allclose(zmp[0], (old.x, old.y), atol=1e-9)
+    np.testing.assert_allclose(zmp[-2], _midpoint(w), atol=1e-9)
+    step = np.linalg.norm(_midpoint(w) - zmp[0]) * 0.005 / w.timing.double_support
+    assert np.linalg.norm(np.diff(zmp[:-1], axis=0), axis=1).max() < 1.01 * step
     stand = w.recovery_stands[-1]
     settled = offset < rc.resume_radius
     assert stand.ended == ("settled" if settled else "timed out")
@@ -523,8 +532,8 @@ def test_commands_set_while_standing_after_a_recovery() -> None:
 
 
 def test_a_push_while_standing_after_a_recovery_ends_the_hold_with_a_step() -> None:
-    """A capture point at the support polygon's edge while on hold starts a standing
-    recovery (the foot away from it first) and takes the command up again."""
+    """A capture point past the support polygon's edge while on hold starts a standing
+    recovery and takes the command up again."""
     from zmpwalk.online.config import RecoveryConfig
 
     w = _held_after_a_recovery(RecoveryConfig())

@@ -651,8 +651,10 @@ class OnlineWalker:
     def _resume(self) -> None:
         """Take the command up again once settled: standing at least ``stand_time`` with
         the capture point within ``resume_radius`` of the feet's midpoint, or standing
-        4 ``stand_time``. The foot away from the capture point (the unloaded one) steps
-        first; a zero command steps the feet side by side."""
+        4 ``stand_time``. The command picks the first foot as from a stand, except
+        without a lateral or turning part, or timed out: then the foot away from the
+        capture point (the unloaded one) steps first. A zero command steps the feet side
+        by side."""
         rc = self.recovery
         assert rc is not None and self._held_since is not None
         held = self.t - self._held_since
@@ -666,8 +668,11 @@ class OnlineWalker:
             return
         self._end_hold("settled" if settled else "timed out")
         if self._command != (0.0, 0.0, 0.0) or not self._side_by_side(f["right"], f["left"]):
-            away = np.linalg.norm(left - xi) > np.linalg.norm(right - xi)
-            self._start_walking("left" if away else "right")
+            away: Side = (
+                "left" if np.linalg.norm(left - xi) > np.linalg.norm(right - xi) else "right"
+            )
+            _, vy, wz = self._command
+            self._start_walking(None if settled and (vy or wz) else away)
 
     def _side_by_side(self, stance: Footstep, new: Footstep) -> bool:
         c, s = math.cos(stance.yaw), math.sin(stance.yaw)
