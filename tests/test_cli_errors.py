@@ -205,6 +205,11 @@ def test_a_folder_of_no_earlier_run_keeps_the_users_files_of_result_names(tmp_pa
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
 def test_ctrl_c_mid_run_leaves_no_result(tmp_path, sig) -> None:
+    # compile (and cache on disk) numba's kernels first, so that the signal lands in the
+    # child's closed loop: on a clean clone this is the suite's first simulation, and a
+    # signal during numba's compilation is not the case under test
+    warm = ["walk", "--steps", "1", "--no-video", "--no-report", "--out", str(tmp_path / "w")]
+    assert CliRunner().invoke(app, warm).exit_code == 0
     out = tmp_path / "walk"
     proc = subprocess.Popen(
         [sys.executable, "-m", "zmpwalk", "walk", "--steps", "100", "--no-video", "--out", str(out)],
@@ -221,7 +226,7 @@ def test_ctrl_c_mid_run_leaves_no_result(tmp_path, sig) -> None:
     time.sleep(1.0)  # well inside the closed loop (100 steps: ~8 s at ~10x real time)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + sig  # (the shell's convention: 130, 143)
+    assert proc.returncode == 128 + sig, err[-2000:]  # (the shell's convention: 130, 143)
     assert "Traceback" not in err
     assert not out.exists() or not list(out.iterdir())  # no staging folder left either
 
