@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial import ConvexHull
+from geometry import margin_inside, sole_corners
 
 from zmpwalk.exceptions import InvalidParameter, PlanFileError
 from zmpwalk.footsteps import StepLimits, StepTiming
@@ -22,12 +22,6 @@ LIMITS = StepLimits()
 SOLE_L, SOLE_W = 0.22, 0.12
 
 
-def corners(pose: np.ndarray) -> np.ndarray:
-    c, s = math.cos(pose[-1]), math.sin(pose[-1])
-    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [SOLE_L / 2, SOLE_W / 2]
-    return local @ np.array([[c, s], [-s, c]]) + pose[:2]
-
-
 def zmp_margins(r: OnlineRollout) -> np.ndarray:
     """Distance of the model ZMP c - (z_c/g) c'' inside scipy's hull of the soles in contact."""
     zmp = r.com[:, :2] - 0.8 / 9.81 * r.com_acc[:, :2]
@@ -36,14 +30,13 @@ def zmp_margins(r: OnlineRollout) -> np.ndarray:
         ph = r.gait.phase[k]
         lf, rf = r.gait.left_foot[k], r.gait.right_foot[k]
         if ph == "left":
-            pts = corners(lf)
+            pts = sole_corners(lf, SOLE_L, SOLE_W)
         elif ph == "right":
-            pts = corners(rf)
+            pts = sole_corners(rf, SOLE_L, SOLE_W)
         else:
             assert abs(lf[2]) < 1e-12 and abs(rf[2]) < 1e-12  # both soles on the ground
-            pts = np.vstack([corners(lf), corners(rf)])
-        eq = ConvexHull(pts).equations
-        out[k] = np.min(-(eq[:, :2] @ zmp[k] + eq[:, 2]))
+            pts = np.vstack([sole_corners(lf, SOLE_L, SOLE_W), sole_corners(rf, SOLE_L, SOLE_W)])
+        out[k] = margin_inside(zmp[k], pts)
     return out
 
 

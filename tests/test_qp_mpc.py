@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import qpsolvers
-from scipy.spatial import ConvexHull
+from geometry import margin_inside, sole_corners
 
 from zmpwalk.footsteps import SoleShape, StepLimits, straight
 from zmpwalk.online import CoMState, OnlineWalker, QpInfeasible, QpMpcConfig
@@ -26,19 +26,6 @@ def rollout(x0: np.ndarray, U: np.ndarray, T: float) -> np.ndarray:
         x = np.array([c + v * T + a * T**2 / 2 + u * T**3 / 6, v + a * T + u * T**2 / 2, a + u * T])
         out.append(x)
     return np.array(out)
-
-
-def sole_corners(pose: np.ndarray, length: float = 0.22, width: float = 0.12) -> np.ndarray:
-    c, s = np.cos(pose[-1]), np.sin(pose[-1])
-    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [length / 2, width / 2]
-    return local @ np.array([[c, s], [-s, c]]) + pose[:2]
-
-
-def margin_inside(point: np.ndarray, corners: np.ndarray) -> float:
-    """Signed distance of ``point`` inside the convex hull of ``corners`` (scipy's hull)."""
-    hull = ConvexHull(corners)
-    # hull.equations: n . x + d <= 0 inside, n unit
-    return float(np.min(-(hull.equations[:, :2] @ point + hull.equations[:, 2])))
 
 
 def test_prediction_matches_rollout() -> None:

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from geometry import margin_inside, sole_corners
 
 from zmpwalk.balance.controller import ControllerConfig
 from zmpwalk.balance.stabilizer import StabilizerGains
@@ -162,20 +163,6 @@ def test_walking_push_to_the_swing_side_late_in_single_support_lengthens_the_swi
     assert first.y + half_sole > xi  # the capture point inside the landed sole
 
 
-def _inside_hull(point: np.ndarray, prints, sole) -> float:
-    """Signed distance [m] of ``point`` inside the convex hull of the sole rectangles at
-    ``prints`` (x, y, yaw), from scipy's hull facets."""
-    from scipy.spatial import ConvexHull
-
-    corners = []
-    for x, y, yaw in prints:
-        c, s = math.cos(yaw), math.sin(yaw)
-        R = np.array([[c, -s], [s, c]])
-        corners += [np.array([x, y]) + R @ q for q in sole.corners_in_sole()]
-    eq = ConvexHull(np.array(corners)).equations  # n . p + d <= 0 inside, |n| = 1
-    return float(-(eq[:, :2] @ point + eq[:, 2]).max())
-
-
 def test_walking_push_caught_then_the_walker_stands_and_resumes_the_command(bundled, mj):
     """25 N s towards -y late in a right single support at 0.2 m/s. The swing foot lands
     beside the stance foot and the right foot steps out, which catches the capture
@@ -199,9 +186,9 @@ def test_walking_push_caught_then_the_walker_stands_and_resumes_the_command(bund
     omega = math.sqrt(9.81 / bundled.description.com_height)
     k = round(stand.t_start / 0.005)
     xi = log.com_true[k, :2] + log.com_vel_true[k] / omega
-    hull = _inside_hull(
-        xi, [(f.x, f.y, f.yaw) for f in caught], bundled.description.soles["left"].shape
-    )
+    sole = bundled.description.soles["left"].shape
+    soles = [sole_corners(np.array([f.x, f.y, f.yaw]), sole.length, sole.width) for f in caught]
+    hull = margin_inside(xi, np.vstack(soles))
     print(f"capture point {hull:.3f} m inside the hull; stood {stand.t_end - stand.t_start:.2f} s")
     assert hull > 0.5 * rc.stand_margin  # the true capture point, well inside
     assert not any(stand.t_start < f.t_land < stand.t_end for f in w.landings)  # stood

@@ -398,12 +398,17 @@ class OnlineWalker:
             + np.asarray(state.velocity, float)[:2] / self.omega
         )
 
-    def support_polygon(self) -> np.ndarray:
-        """The current support polygon in world (m, 2) [m] (both feet in double support)."""
+    def support_polygon(self, phase: str | None = None) -> np.ndarray:
+        """The support polygon of the footprints in world (m, 2) [m]: of the current phase
+        (both feet in double support), or of ``phase`` ('double', 'left', 'right')."""
         f = self._feet
         lf = np.array([f["left"].x, f["left"].y, 0.0, f["left"].yaw])
         rf = np.array([f["right"].x, f["right"].y, 0.0, f["right"].yaw])
-        return support_polygon(lf, rf, self.phase, self.sole)
+        return support_polygon(lf, rf, phase or self.phase, self.sole)
+
+    def _feet_midpoint(self) -> np.ndarray:
+        """Midpoint of the two footprints in world [m], (2,)."""
+        return 0.5 * (self._feet["left"].position_in_world + self._feet["right"].position_in_world)
 
     @property
     def recovering(self) -> bool:
@@ -424,7 +429,7 @@ class OnlineWalker:
             self._end_hold("pushed")
         self.set_state(self._estimate)
         self.n_feedback += 1
-        mid = 0.5 * (self._feet["left"].position_in_world + self._feet["right"].position_in_world)
+        mid = self._feet_midpoint()
         c, s = math.cos(self._theta), math.sin(self._theta)
         d = xi - mid
         lateral = -s * d[0] + c * d[1]
@@ -629,10 +634,7 @@ class OnlineWalker:
         rc = self.recovery
         if rc is None or not rc.stand_after_capture or self._estimate is None:
             return False
-        f = self._feet
-        lf = np.array([f["left"].x, f["left"].y, 0.0, f["left"].yaw])
-        rf = np.array([f["right"].x, f["right"].y, 0.0, f["right"].yaw])
-        poly = support_polygon(lf, rf, "double", self.sole)
+        poly = self.support_polygon("double")
         return signed_distance_inside(self.capture_point(self._estimate), poly) >= rc.stand_margin
 
     def _stand(self) -> None:
@@ -663,7 +665,7 @@ class OnlineWalker:
         xi = self.capture_point(self._estimate)
         f = self._feet
         left, right = f["left"].position_in_world, f["right"].position_in_world
-        settled = float(np.linalg.norm(xi - 0.5 * (left + right))) <= rc.resume_radius
+        settled = float(np.linalg.norm(xi - self._feet_midpoint())) <= rc.resume_radius
         if not settled and held < 4.0 * rc.stand_time - 1e-9:
             return
         self._end_hold("settled" if settled else "timed out")
