@@ -9,7 +9,8 @@ prediction (xi = J / (m omega) beyond the sole edge less the trigger margin: a s
 is needed) against what the simulation did, and the capture bound of a sideways push
 towards the loaded foot (``bounds``: the push-side foot must step out, after the other
 foot has stepped beside it; the ankle holds the capture point at the loaded sole's
-outer edge meanwhile). Run by hand:
+outer edge meanwhile; two-stage: the ZMP on the inward sole during the outward swing).
+Run by hand:
 ``.venv/bin/python bench/bench_recovery.py [standing] [scan] [times] [walking] [grid] [theory]
 [bounds] [FIELD=VALUE ...] [shift=S]`` (RecoveryConfig overrides; ``shift``: the grid's
 pushes S seconds later)
@@ -44,12 +45,37 @@ def capture_bound(mass: float, omega: float, xi0: float, p: float, reach: float,
     return mass * omega * (p + (reach - p) * math.exp(-omega * T) - xi0)
 
 
+def capture_bound_two_stage(
+    mass: float, omega: float, xi0: float, p: float, p_in: float, reach: float, T1: float,
+    T2: float,
+) -> float:  # fmt: skip
+    """Largest impulse [N s] the loaded foot's outward step captures, the ankle holding
+    the capture point at ``p`` (the loaded sole's outer edge) for ``T1`` [s], then, while
+    that foot swings out for ``T2`` [s], the ZMP on the other sole at ``p_in`` [m] (its
+    edge on the push's side) until the outward sole lands with its outer edge at
+    ``reach`` [m]: :func:`capture_bound` of the swing carried back through the hold."""
+    r1 = p_in + (reach - p_in) * math.exp(-omega * T2)
+    return capture_bound(mass, omega, xi0, p, r1, T1)
+
+
 def capture_time(mass: float, omega: float, xi0: float, p: float, reach: float, J: float) -> float:
     """Latest landing [s] after the push of a step that captures ``J`` [N s]: the inverse
     of :func:`capture_bound` in T (NaN when the ankle alone holds it, or when no step
     within ``reach`` can)."""
     r = (J / (mass * omega) + xi0 - p) / (reach - p)
     return -math.log(r) / omega if 0.0 < r <= 1.0 else math.nan
+
+
+def two_stage(m: float, omega: float, xi0: float, p: float, inward: float, reach: float,
+              T1: float, T2: float) -> None:  # fmt: skip
+    """Print :func:`capture_bound_two_stage` for an inward step beside the loaded foot
+    (``inward`` [m] centre to centre, its edge on the push's side ``inward`` inside ``p``)
+    and for one landing in line with it (behind or ahead: no crossing, the outward step
+    reaching ``inward`` further)."""
+    beside = capture_bound_two_stage(m, omega, xi0, p, p - inward, reach, T1, T2)
+    in_line = capture_bound_two_stage(m, omega, xi0, p, p, reach + inward, T1, T2)
+    print(f"  two-stage (the ZMP on the inward sole during the {T2:.2f} s outward swing): "
+          f"{beside:.1f} N s; the inward step in line with the loaded foot: {in_line:.1f} N s")  # fmt: skip
 
 
 def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: float) -> None:
@@ -63,6 +89,7 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
     T = rec.inner_single_support + rec.double_support + rec.single_support
     J = capture_bound(m, omega, 0.0, p, reach, T)
     print(f"standing y: two steps in {T:.2f} s, outer edge {reach:.3f} m: bound {J:.1f} N s")
+    two_stage(m, omega, 0.0, p, inward, reach, T - rec.single_support, rec.single_support)
     t40 = capture_time(m, omega, 0.0, p, reach, 40.0)
     print(f"  40 N s needs the outward step within {t40:.2f} s of the push")
     T2 = 2 * (rec.double_support + rec.single_support)
@@ -104,6 +131,7 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
             J = capture_bound(m, omega, xi0, edge, reach_w, T)
             print(f"walking {name}: outward step {T:.2f} s after the push ({label}): "
                   f"bound {J:.1f} N s")  # fmt: skip
+            two_stage(m, omega, xi0, edge, inward, reach_w, T - ss, ss)
         # how soon the outward step must land to catch 25 N s
         t25 = capture_time(m, omega, xi0, edge, reach_w, 25.0)
         print(f"walking {name}: 25 N s needs the outward step within {t25:.2f} s of the push")
