@@ -233,6 +233,34 @@ def test_a_stand_margin_not_beyond_the_standing_trigger_is_refused() -> None:
     assert not RecoveryConfig(stand_after_capture=False, stand_margin=0.05).stand_after_capture
 
 
+@pytest.mark.parametrize("length", [0.22, 0.20])  # the bundled robot's soles, Talos's
+def test_the_stand_margin_follows_the_sole_and_stays_reachable(length) -> None:
+    """By default the stand's margin is stand_depth of half the sole length, which keeps
+    it inside the deepest point of two soles side by side (their midpoint's distance to
+    the edges of a scipy hull of the two rectangles): a fixed 0.1 m is that deep for
+    0.20 m soles, where the walker would never stand."""
+    from zmpwalk.footsteps.footstep import SoleShape
+    from zmpwalk.online.config import RecoveryConfig
+
+    sole = SoleShape(length, 0.12)
+    walker = OnlineWalker(sole=sole, recovery=RecoveryConfig())
+    w = 0.5 * QpMpcConfig().step_width
+    corners = np.vstack([sole_corners(np.array([0.0, y, 0.0]), length, 0.12) for y in (w, -w)])
+    deepest = margin_inside(np.zeros(2), corners)
+    assert walker.stand_margin == pytest.approx(0.9 * deepest)
+    assert RecoveryConfig().capture_margin < walker.stand_margin < deepest
+    # a margin the soles cannot hold is refused up front
+    with pytest.raises(InvalidParameter) as info:
+        OnlineWalker(sole=sole, recovery=RecoveryConfig(stand_margin=deepest))
+    assert info.value.field == "recovery.stand_margin" and "never stand" in str(info.value)
+    # and so is a derived one that a stand would meet with a standing recovery at once
+    with pytest.raises(InvalidParameter) as info:
+        OnlineWalker(sole=sole, recovery=RecoveryConfig(stand_depth=0.04 / deepest))
+    assert "capture_margin = 0.05 m" in str(info.value) and "stand_depth" in str(info.value)
+    off = RecoveryConfig(stand_after_capture=False, stand_margin=deepest)
+    assert OnlineWalker(sole=sole, recovery=off).stand_margin == math.inf
+
+
 def test_command_file(tmp_path) -> None:
     good = tmp_path / "cmd.csv"
     good.write_text("t,vx,vy,wz\n0,0.2,0,0\n2.5,0,0.1,0\n")

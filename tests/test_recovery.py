@@ -190,7 +190,7 @@ def test_walking_push_caught_then_the_walker_stands_and_resumes_the_command(bund
     soles = [sole_corners(np.array([f.x, f.y, f.yaw]), sole.length, sole.width) for f in caught]
     hull = margin_inside(xi, np.vstack(soles))
     print(f"capture point {hull:.3f} m inside the hull; stood {stand.t_end - stand.t_start:.2f} s")
-    assert hull > 0.5 * rc.stand_margin  # the true capture point, well inside
+    assert hull > 0.5 * w.stand_margin  # the true capture point, well inside
     assert not any(stand.t_start < f.t_land < stand.t_end for f in w.landings)  # stood
     assert w.mode == "walking" and not w.command_on_hold
     k1 = round((stand.t_end + 1.5) / 0.005)

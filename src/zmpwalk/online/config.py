@@ -209,11 +209,15 @@ class RecoveryConfig(Config):
         "inside both feet's polygon, stand on them, the command on hold, until settled",
         cli=False,
     )  # fmt: skip
-    stand_margin: float = param(
-        0.1, "walking: how far inside both feet's polygon a recovery step must land the "
-        "capture point to end the recovery standing (more than capture_margin; at most "
-        "half the sole length, the deepest point of two soles side by side)", "m", gt=0.0,
-        cli=False,
+    stand_margin: float | None = param(
+        None, "walking: how far inside both feet's polygon a recovery step must land the "
+        "capture point to end the recovery standing (more than capture_margin, less than "
+        "the deepest point of two soles side by side, half a sole length; None: "
+        "stand_depth of that depth)", "m", gt=0.0, cli=False,
+    )  # fmt: skip
+    stand_depth: float = param(
+        0.9, "walking: stand_margin when it is None, as a share of the deepest point of two "
+        "soles side by side (half the sole length)", "", gt=0.0, lt=1.0, cli=False,
     )  # fmt: skip
     stand_time: float = param(
         0.5, "walking: least time standing after a recovery before the command resumes", "s",
@@ -224,8 +228,19 @@ class RecoveryConfig(Config):
         "feet's midpoint (or after 4 stand_time)", "m", gt=0.0, cli=False,
     )  # fmt: skip
 
+    def stand_margin_for(self, sole_length: float) -> float:
+        """The stand's margin [m] for soles ``sole_length`` [m] long: ``stand_margin``,
+        or ``stand_depth`` of half the sole length."""
+        if self.stand_margin is not None:
+            return self.stand_margin
+        return self.stand_depth * 0.5 * sole_length
+
     def check(self) -> None:
-        if self.stand_after_capture and self.stand_margin <= self.capture_margin:
+        if (
+            self.stand_after_capture
+            and self.stand_margin is not None
+            and self.stand_margin <= self.capture_margin
+        ):
             raise InvalidParameter(
                 "stand_margin",
                 f"must exceed capture_margin = {self.capture_margin:g} m (standing, a capture "

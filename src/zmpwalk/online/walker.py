@@ -132,6 +132,30 @@ def _lift(s: float) -> tuple[float, float]:
     return 64.0 * s**3 * r**3, 192.0 * s * s * r * r * (1.0 - 2.0 * s)
 
 
+def _stand_margin(recovery: RecoveryConfig | None, sole: SoleShape) -> float:
+    """The stand's margin for ``sole`` [m], refused where the walker could never stand
+    (two soles side by side are half a sole length deep) or where a stand would start a
+    standing recovery at once (not beyond ``capture_margin``); inf without a stand."""
+    if recovery is None or not recovery.stand_after_capture:
+        return math.inf
+    margin = recovery.stand_margin_for(sole.length)
+    how = "" if recovery.stand_margin is not None else f" (stand_depth {recovery.stand_depth:g})"
+    deepest = 0.5 * sole.length
+    if margin >= deepest:
+        raise InvalidParameter(
+            "recovery.stand_margin",
+            f"must be less than half the sole length = {deepest:g} m (the deepest point of "
+            f"two soles side by side: the walker would never stand), got {margin:g} m{how}",
+        )
+    if margin <= recovery.capture_margin:
+        raise InvalidParameter(
+            "recovery.stand_margin",
+            f"must exceed capture_margin = {recovery.capture_margin:g} m (a stand would "
+            f"start a standing recovery at once), got {margin:g} m{how}",
+        )
+    return margin
+
+
 class OnlineWalker:
     """Velocity-commanded walking with footsteps placed by the walking QP.
 
@@ -195,6 +219,9 @@ class OnlineWalker:
                     T,
                 ),
             )
+        self.stand_margin = _stand_margin(recovery, self.sole)
+        """[m] how far inside both feet's polygon a recovery step lands the capture point
+        to end the recovery standing (``RecoveryConfig.stand_margin_for`` the sole)"""
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)
         self._estimate: CoMState | None = None
         self._recovering = 0  # recovery steps left (0: none)
@@ -629,13 +656,13 @@ class OnlineWalker:
                 self._end_recovery()
 
     def _captured(self) -> bool:
-        """Whether the estimated capture point lies ``stand_margin`` inside the double
+        """Whether the estimated capture point lies :attr:`stand_margin` inside the double
         support polygon of the feet now on the ground: the recovery has caught it."""
         rc = self.recovery
         if rc is None or not rc.stand_after_capture or self._estimate is None:
             return False
         poly = self.support_polygon("double")
-        return signed_distance_inside(self.capture_point(self._estimate), poly) >= rc.stand_margin
+        return signed_distance_inside(self.capture_point(self._estimate), poly) >= self.stand_margin
 
     def _stand(self) -> None:
         """Stop on the feet as they landed (the ZMP's transfer to their midpoint first),
