@@ -253,10 +253,10 @@ def test_the_stand_margin_follows_the_sole_and_stays_reachable(length) -> None:
     with pytest.raises(InvalidParameter) as info:
         OnlineWalker(sole=sole, recovery=RecoveryConfig(stand_margin=deepest))
     assert info.value.field == "recovery.stand_margin" and "never stand" in str(info.value)
-    # and so is a derived one that a stand would meet with a standing recovery at once
-    with pytest.raises(InvalidParameter) as info:
-        OnlineWalker(sole=sole, recovery=RecoveryConfig(stand_depth=0.04 / deepest))
-    assert "capture_margin = 0.05 m" in str(info.value) and "stand_depth" in str(info.value)
+    # a derived one not beyond the standing trigger's margin would start a standing
+    # recovery at once: no stand (soles shorter than 2 x 0.05 / 0.9 = 0.111 m)
+    short = RecoveryConfig(stand_depth=0.04 / deepest)
+    assert OnlineWalker(sole=sole, recovery=short).stand_margin == math.inf
     off = RecoveryConfig(stand_after_capture=False, stand_margin=deepest)
     assert OnlineWalker(sole=sole, recovery=off).stand_margin == math.inf
 

@@ -217,7 +217,8 @@ class RecoveryConfig(Config):
     )  # fmt: skip
     stand_depth: float = param(
         0.9, "walking: stand_margin when it is None, as a share of the deepest point of two "
-        "soles side by side (half the sole length)", "", gt=0.0, lt=1.0, cli=False,
+        "soles side by side (half the sole length); not beyond capture_margin: no stand",
+        "", gt=0.0, lt=1.0, cli=False,
     )  # fmt: skip
     stand_time: float = param(
         0.5, "walking: least time standing after a recovery before the command resumes", "s",

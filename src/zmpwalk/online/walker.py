@@ -133,25 +133,22 @@ def _lift(s: float) -> tuple[float, float]:
 
 
 def _stand_margin(recovery: RecoveryConfig | None, sole: SoleShape) -> float:
-    """The stand's margin for ``sole`` [m], refused where the walker could never stand
-    (two soles side by side are half a sole length deep) or where a stand would start a
-    standing recovery at once (not beyond ``capture_margin``); inf without a stand."""
+    """The stand's margin for ``sole`` [m]; inf without a stand. A ``stand_margin`` the
+    soles cannot hold (two soles side by side are half a sole length deep: the walker
+    would never stand) is refused. Derived from the sole (``stand_depth``), a margin not
+    beyond ``capture_margin`` (soles shorter than 2 capture_margin / stand_depth, where
+    a stand would start a standing recovery at once) leaves the stand out."""
     if recovery is None or not recovery.stand_after_capture:
         return math.inf
     margin = recovery.stand_margin_for(sole.length)
-    how = "" if recovery.stand_margin is not None else f" (stand_depth {recovery.stand_depth:g})"
     deepest = 0.5 * sole.length
+    if recovery.stand_margin is None:
+        return margin if margin > recovery.capture_margin else math.inf
     if margin >= deepest:
         raise InvalidParameter(
             "recovery.stand_margin",
             f"must be less than half the sole length = {deepest:g} m (the deepest point of "
-            f"two soles side by side: the walker would never stand), got {margin:g} m{how}",
-        )
-    if margin <= recovery.capture_margin:
-        raise InvalidParameter(
-            "recovery.stand_margin",
-            f"must exceed capture_margin = {recovery.capture_margin:g} m (a stand would "
-            f"start a standing recovery at once), got {margin:g} m{how}",
+            f"two soles side by side: the walker would never stand), got {margin:g} m",
         )
     return margin
 
