@@ -248,15 +248,15 @@ def test_the_stand_margin_follows_the_sole_and_stays_reachable(length) -> None:
     corners = np.vstack([sole_corners(np.array([0.0, y, 0.0]), length, 0.12) for y in (w, -w)])
     deepest = margin_inside(np.zeros(2), corners)
     assert walker.stand_margin == pytest.approx(0.9 * deepest)
-    assert RecoveryConfig().capture_margin < walker.stand_margin < deepest
     # a margin the soles cannot hold is refused up front
     with pytest.raises(InvalidParameter) as info:
         OnlineWalker(sole=sole, recovery=RecoveryConfig(stand_margin=deepest))
     assert info.value.field == "recovery.stand_margin" and "never stand" in str(info.value)
-    # a derived one not beyond the standing trigger's margin would start a standing
-    # recovery at once: no stand (soles shorter than 2 x 0.05 / 0.9 = 0.111 m)
-    short = RecoveryConfig(stand_depth=0.04 / deepest)
-    assert OnlineWalker(sole=sole, recovery=short).stand_margin == math.inf
+    # derived from soles shorter than 2 capture_margin / stand_depth (0.111 m), it would
+    # start a standing recovery at once: no stand
+    for short, stands in ((0.110, False), (0.112, True)):
+        w_short = OnlineWalker(sole=SoleShape(short, 0.12), recovery=RecoveryConfig())
+        assert math.isfinite(w_short.stand_margin) is stands, short
     off = RecoveryConfig(stand_after_capture=False, stand_margin=deepest)
     assert OnlineWalker(sole=sole, recovery=off).stand_margin == math.inf
 

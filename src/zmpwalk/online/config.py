@@ -245,5 +245,5 @@ class RecoveryConfig(Config):
             raise InvalidParameter(
                 "stand_margin",
                 f"must exceed capture_margin = {self.capture_margin:g} m (standing, a capture "
-                f"point that close to the edge starts a step), got {self.stand_margin:g}",
+                f"point that close to the edge starts a step), got {self.stand_margin:g} m",
             )

@@ -134,8 +134,9 @@ def _lift(s: float) -> tuple[float, float]:
 
 def _stand_margin(recovery: RecoveryConfig | None, sole: SoleShape) -> float:
     """The stand's margin for ``sole`` [m]; inf without a stand. A ``stand_margin`` the
-    soles cannot hold (two soles side by side are half a sole length deep: the walker
-    would never stand) is refused. Derived from the sole (``stand_depth``), a margin not
+    soles cannot hold (two soles side by side are half a sole length deep, their
+    centres at least a sole length less a sole width apart: the walker would never
+    stand) is refused. Derived from the sole (``stand_depth``), a margin not
     beyond ``capture_margin`` (soles shorter than 2 capture_margin / stand_depth, where
     a stand would start a standing recovery at once) leaves the stand out."""
     if recovery is None or not recovery.stand_after_capture:
