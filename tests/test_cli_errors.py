@@ -547,6 +547,18 @@ def test_drive_help_does_not_list_the_arm_motion_it_refuses() -> None:
     assert "--dance-amplitude" in stand.output
 
 
+def test_view_help_says_what_run_dir_is_and_lists_options_only() -> None:
+    """An argument is no option: view's help names RUN_DIR in its usage line and text,
+    and no option group lists it without a description."""
+    result = CliRunner().invoke(app, ["view", "--help"])
+    assert result.exit_code == 0
+    usage, text = result.output.split("\n\n")[:2]
+    assert usage.endswith("RUN_DIR") and "RUN_DIR (a folder walk, stand or plan wrote)" in (
+        " ".join(text.split())
+    )
+    assert not any(line.strip() == "RUN_DIR" for line in result.output.splitlines())
+
+
 def test_gains_the_run_would_not_use_are_refused(tmp_path) -> None:
     """The arm motion's settings without --dance (drive has none), the stabilizer's with
     --no-stabilizer."""

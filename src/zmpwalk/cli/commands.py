@@ -340,7 +340,8 @@ def server_options(command: Any) -> Any:
 @server_options
 @option("--no-browser", group="output", is_flag=True, help="do not open a browser (servers)")
 def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
-    """Replay a run in a browser 3D viewer (viser); prints its URL, serves until Ctrl-C."""
+    """Replay the run in RUN_DIR (a folder walk, stand or plan wrote) in a browser 3D
+    viewer (viser); prints its URL, serves until Ctrl-C."""
     _check_run_dir(run_dir, needs_sim=False)
     try:
         from zmpwalk.viewer.replay import serve_replay

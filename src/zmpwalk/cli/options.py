@@ -35,12 +35,13 @@ class GroupedOption(click.Option):
 
 
 class GroupedCommand(click.Command):
-    """A command whose help lists its options by group."""
+    """A command whose help lists its options by group (its arguments: the usage line and
+    the command's text)."""
 
     def format_options(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         groups: dict[str, list[tuple[str, str]]] = {}
         for p in self.get_params(ctx):
-            record = p.get_help_record(ctx)
+            record = None if isinstance(p, click.Argument) else p.get_help_record(ctx)
             if record is not None:
                 groups.setdefault(getattr(p, "group", "other"), []).append(record)
         order = {g: i for i, g in enumerate(GROUPS)}
