@@ -47,6 +47,43 @@ def test_walk_writes_all_results(tmp_path) -> None:
     err = np.hypot(sim[:, names.index("zmp_x")] - sim[:, names.index("zmp_ref_x")],
                    sim[:, names.index("zmp_y")] - sim[:, names.index("zmp_ref_y")])  # fmt: skip
     assert sim_block["zmp_error"]["rms"] == pytest.approx(np.sqrt(np.nanmean(err**2)), rel=1e-6)
+    assert sim_block["falling_at_end"] is False
+    assert sim_block["final_tilt"] == pytest.approx(_tilt_at_end(names, sim), abs=1e-6)
+    assert sim_block["final_tilt"] < 0.1
+
+
+def _tilt_at_end(names: list[str], sim: np.ndarray) -> float:
+    """The base's tilt from upright at sim.csv's last row: the angle between its z axis,
+    rotated by the quaternion (x, y, z, w), and the world's."""
+    q = np.array([sim[-1, names.index(f"base_q{a}")] for a in "xyzw"])
+    x, y, z, w = q / np.linalg.norm(q)
+    z_axis = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    return float(np.arccos(np.clip(z_axis @ [0.0, 0.0, 1.0], -1.0, 1.0)))
+
+
+def test_a_run_that_ends_mid_fall_is_a_fall(tmp_path) -> None:
+    """40 N s forward on the ankles alone tips the standing robot over; its base passes
+    0.8 rad, which stops a run, 0.56 s after the push. A run that ends 0.5 s after it
+    finds the base past 0.5 rad: a fall under way, reported as one, not "did not fall"."""
+    push = ["--push-time", "1", "--push-impulse", "40", "--push-direction", "x"]
+    runs = {}
+    for duration in ("1.4", "1.6"):
+        out = tmp_path / duration
+        args = ["stand", "--duration", duration, *push, "--no-stepping", "--no-video"]
+        result = CliRunner().invoke(app, [*args, "--out", str(out)])
+        assert result.exit_code == 0, result.output
+        names, sim = read_csv(out / "sim.csv")
+        s = json.loads((out / "summary.json").read_text())["simulation"]
+        runs[duration] = (s, _tilt_at_end(names, sim), sim[-1, names.index("t")], result.output)
+    s, tilt, t_end, output = runs["1.4"]
+    assert 0.5 < tilt < 0.8  # past the end-of-run bound, short of the one that stops a run
+    assert s["fell"] is True and s["falling_at_end"] is True
+    assert s["final_tilt"] == pytest.approx(tilt, abs=1e-6)
+    assert s["fall_time"] == pytest.approx(t_end)
+    assert "FALLING at the run's end" in output and "did not fall" not in output
+    s, tilt, t_end, output = runs["1.6"]  # the same fall, run to its end
+    assert s["fell"] is True and s["falling_at_end"] is False and tilt > 0.8
+    assert s["fall_time"] == pytest.approx(t_end) and "FELL at" in output
 
 
 def test_stand_with_push_and_dance(tmp_path) -> None:

@@ -98,7 +98,9 @@ def _mm(x: float | None) -> str:
 def report_simulation(summary: dict[str, Any]) -> None:
     """The run's figures: walking distance or standing excursion, ZMP, pushes."""
     s = summary["simulation"]
-    state = f"FELL at {s['fall_time']:.2f} s" if s["fell"] else "did not fall"
+    from zmpwalk.results.sim_files import fall_state
+
+    state = fall_state(s)
     z = s["zmp_error"]
     inside = 100 * (s["zmp_inside_support_share"] or 0)
     if summary["command"] == "stand":

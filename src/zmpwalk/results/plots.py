@@ -27,6 +27,7 @@ from zmpwalk.reference.support_polygon import (
     support_polygon,
 )
 from zmpwalk.results.files import read_columns
+from zmpwalk.results.sim_files import fall_state
 from zmpwalk.simulation.log import DIRECTIONS
 
 Table = dict[str, np.ndarray]
@@ -152,7 +153,7 @@ def plot_simulation(run_dir: Path, path: Path) -> Path:
     sim = read_table(run_dir / "sim.csv")
     footsteps, sole = _inputs(summary)
     s = summary["simulation"]
-    state = f"FELL at {s['fall_time']:.2f} s" if s["fell"] else "did not fall"
+    state = fall_state(s)
     stab = "stabilizer on" if summary["stabilizer"]["enabled"] else "no stabilizer"
     f = _Figure(footsteps, sole, f"{summary['command']}: {stab}, {state}")
     t = sim["t"]

@@ -71,6 +71,10 @@ def _summary_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
         rows.append(("fell", _fmt(sim.get("fell"))))
         if sim.get("fell"):
             rows.append(("fall time [s]", _fmt(sim.get("fall_time"))))
+        if sim.get("falling_at_end"):
+            rows.append(
+                ("falling at the run's end, base tilt [deg]", _fmt(math.degrees(sim["final_tilt"])))
+            )
         if sim.get("distance_walked") is not None:
             rows.append(
                 (

@@ -206,6 +206,10 @@ class SimulationSummary:
     real_time_factor: float
     wall_time: float
     pushes: list[PushResponse]
+    falling_at_end: bool
+    """the run ended with the base tilted past 0.5 rad, not yet down: counted in fell"""
+    final_tilt: float
+    """tilt of the base from upright at the run's end [rad]"""
 
 
 def _rms(x: np.ndarray) -> float:
@@ -240,7 +244,20 @@ def simulation_summary(log: SimulationLog, pattern: WalkingPattern) -> Simulatio
         real_time_factor=log.real_time_factor,
         wall_time=log.wall_time,
         pushes=push_response(log),
+        falling_at_end=bool(log.falling_at_end),
+        final_tilt=log.final_tilt,
     )
+
+
+def fall_state(simulation: dict[str, Any]) -> str:
+    """'did not fall', 'FELL at T s' or 'FALLING at the run's end (...)' from summary.json's
+    ``simulation`` block (a summary without ``falling_at_end`` reads as before)."""
+    if not simulation["fell"]:
+        return "did not fall"
+    if simulation.get("falling_at_end"):
+        deg = math.degrees(simulation["final_tilt"])
+        return f"FALLING at the run's end ({deg:.0f} deg tilt at {simulation['fall_time']:.2f} s)"
+    return f"FELL at {simulation['fall_time']:.2f} s"
 
 
 def standing_summary(log: SimulationLog, pushes: list[PushResponse]) -> StandingSummary:

@@ -206,7 +206,7 @@ class ClosedLoop:
             phase = loaded[0] if len(loaded) == 1 else "double"
             poly = support_polygon(feet["left"], feet["right"], phase, self.source.sole)
             margin = signed_distance_inside(out.zmp_measured, poly)
-        fell = data.qpos[2] < 0.6 * self.base_z0 or _tilt(data.qpos[3:7]) > 0.8
+        fell = data.qpos[2] < FALL_HEIGHT * self.base_z0 or _tilt(data.qpos[3:7]) > FALL_TILT
         return TickRecord(
             t=float(data.time),
             base_position=data.qpos[:3].copy(),
@@ -241,6 +241,13 @@ class ClosedLoop:
             mujoco.mj_step(mj.model, data)
         self._v_prev = v_next
 
+
+FALL_HEIGHT = 0.6
+"""a run stops as a fall when the base drops below this share of its initial height"""
+FALL_TILT = 0.8
+"""[rad] or when the base tilts this far from upright"""
+END_TILT = 0.5
+"""[rad] a base tilted this far at the run's end is a fall under way (counted as one)"""
 
 _RECORDED = (
     "base_position", "base_quaternion", "com_true", "com_estimate", "zmp_measured",
@@ -294,13 +301,15 @@ def simulate_source(
     arrays = {name: np.array([getattr(r, name) for r in rows]) for name in _RECORDED}
     soles = np.array([[r.feet[s] for s in SIDES] for r in rows])
     com_ref = arrays.pop("com_ref")
-    last = rows[-1]
+    falling = not rows[-1].fell and _tilt(loop.data.qpos[3:7]) > END_TILT
+    fell = rows[-1].fell or falling
     return SimulationLog(
         t=source.t[:n],
         com_ref=np.column_stack([com_ref, np.full(n, source.com_height)]),
         inside_margin=np.array([r.margin for r in rows]),
-        fell=last.fell,
-        fall_time=float(source.t[n - 1]) if last.fell else None,  # (the tick's time, as t)
+        fell=fell,
+        fall_time=float(source.t[n - 1]) if fell else None,  # (the tick's time, as t)
+        falling_at_end=falling,
         wall_time=wall,
         pushes=tuple(pushes),
         sensors=loop.sensor_config,

@@ -5,6 +5,7 @@ Reading or plotting results needs these types but not MuJoCo.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -90,6 +91,15 @@ class SimulationLog:
     configured ones, k_p lowered for a measurement delay)"""
     soles: np.ndarray | None = None
     """MuJoCo's sole poses (x [m], y [m], yaw [rad]) in world, (K, 2, 3), rows left, right"""
+    falling_at_end: bool = False
+    """the run ended with the base tilted past ``closed_loop.END_TILT``, not yet down: a
+    fall under way, counted in ``fell`` (``fall_time`` the run's last tick)"""
+
+    @property
+    def final_tilt(self) -> float:
+        """Tilt of the base from upright at the last tick [rad]."""
+        x, y = self.base_quaternion[-1, :2]
+        return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
 
     @property
     def real_time_factor(self) -> float:
