@@ -26,7 +26,7 @@ from zmpwalk.constants import CONTACT_FORCE, SIDES
 from zmpwalk.pattern import WalkingPattern
 from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
 from zmpwalk.robots.model import RobotModel
-from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
+from zmpwalk.simulation.log import Push, SimulationLog, check_pushes, upright_tilt
 from zmpwalk.simulation.mujoco_model import (
     MujocoRobot,
     SimulationConfig,
@@ -206,11 +206,12 @@ class ClosedLoop:
             phase = loaded[0] if len(loaded) == 1 else "double"
             poly = support_polygon(feet["left"], feet["right"], phase, self.source.sole)
             margin = signed_distance_inside(out.zmp_measured, poly)
-        fell = data.qpos[2] < FALL_HEIGHT * self.base_z0 or _tilt(data.qpos[3:7]) > FALL_TILT
+        quaternion = data.qpos[[4, 5, 6, 3]]  # (x, y, z, w)
+        fell = data.qpos[2] < FALL_HEIGHT * self.base_z0 or upright_tilt(quaternion) > FALL_TILT
         return TickRecord(
             t=float(data.time),
             base_position=data.qpos[:3].copy(),
-            base_quaternion=data.qpos[[4, 5, 6, 3]],
+            base_quaternion=quaternion,
             com_true=data.subtree_com[0].copy(),
             com_estimate=out.com_estimate,
             zmp_measured=out.zmp_measured,
@@ -301,7 +302,7 @@ def simulate_source(
     arrays = {name: np.array([getattr(r, name) for r in rows]) for name in _RECORDED}
     soles = np.array([[r.feet[s] for s in SIDES] for r in rows])
     com_ref = arrays.pop("com_ref")
-    falling = not rows[-1].fell and _tilt(loop.data.qpos[3:7]) > END_TILT
+    falling = not rows[-1].fell and upright_tilt(rows[-1].base_quaternion) > END_TILT
     fell = rows[-1].fell or falling
     return SimulationLog(
         t=source.t[:n],
@@ -337,9 +338,3 @@ def _hermite(
 def _yaw(xmat: np.ndarray) -> float:
     R = xmat.reshape(3, 3)
     return math.atan2(R[1, 0], R[0, 0])
-
-
-def _tilt(quat_wxyz: np.ndarray) -> float:
-    _, x, y, _ = quat_wxyz
-    zz = 1.0 - 2.0 * (x * x + y * y)  # world z component of the body z axis
-    return math.acos(max(-1.0, min(1.0, zz)))

@@ -47,6 +47,13 @@ def check_pushes(pushes: tuple[Push, ...], run_duration: float) -> None:
             )
 
 
+def upright_tilt(quaternion_xyzw: np.ndarray) -> float:
+    """Angle [rad] between a body's z axis, turned by the unit quaternion (x, y, z, w),
+    and the world's."""
+    x, y = quaternion_xyzw[0], quaternion_xyzw[1]
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+
+
 @dataclass(frozen=True)
 class SimulationLog:
     """Recorded closed-loop run, one row per controller tick (world frame, SI units)."""
@@ -98,8 +105,7 @@ class SimulationLog:
     @property
     def final_tilt(self) -> float:
         """Tilt of the base from upright at the last tick [rad]."""
-        x, y = self.base_quaternion[-1, :2]
-        return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+        return upright_tilt(self.base_quaternion[-1])
 
     @property
     def real_time_factor(self) -> float:
