@@ -53,21 +53,20 @@ def test_walk_writes_all_results(tmp_path) -> None:
 
 
 def _tilt_at_end(names: list[str], sim: np.ndarray) -> float:
-    """The base's tilt from upright at sim.csv's last row: the angle between its z axis,
-    rotated by the quaternion (x, y, z, w), and the world's."""
-    q = np.array([sim[-1, names.index(f"base_q{a}")] for a in "xyzw"])
-    x, y, z, w = q / np.linalg.norm(q)
-    z_axis = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
-    return float(np.arccos(np.clip(z_axis @ [0.0, 0.0, 1.0], -1.0, 1.0)))
+    """The base's tilt from upright at sim.csv's last row, from its quaternion's swing
+    about a horizontal axis: 2 atan2(|(q_x, q_y)|, |(q_z, q_w)|)."""
+    x, y, z, w = (sim[-1, names.index(f"base_q{a}")] for a in "xyzw")
+    return float(2.0 * np.arctan2(np.hypot(x, y), np.hypot(z, w)))
 
 
 def test_a_run_that_ends_mid_fall_is_a_fall(tmp_path) -> None:
     """40 N s forward on the ankles alone tips the standing robot over; its base passes
-    0.8 rad, which stops a run, 0.56 s after the push. A run that ends 0.5 s after it
-    finds the base past 0.5 rad: a fall under way, reported as one, not "did not fall"."""
+    0.8 rad, which stops a run, 0.56 s after the push began. A run that ends 0.5 s after
+    it began finds the base past 0.5 rad: a fall under way, reported as one, not "did
+    not fall"."""
     push = ["--push-time", "1", "--push-impulse", "40", "--push-direction", "x"]
     runs = {}
-    for duration in ("1.4", "1.6"):
+    for duration in ("1.4", "2.5"):
         out = tmp_path / duration
         args = ["stand", "--duration", duration, *push, "--no-stepping", "--no-video"]
         result = CliRunner().invoke(app, [*args, "--out", str(out)])
@@ -81,7 +80,7 @@ def test_a_run_that_ends_mid_fall_is_a_fall(tmp_path) -> None:
     assert s["final_tilt"] == pytest.approx(tilt, abs=1e-6)
     assert s["fall_time"] == pytest.approx(t_end)
     assert "FALLING at the run's end" in output and "did not fall" not in output
-    s, tilt, t_end, output = runs["1.6"]  # the same fall, run to its end
+    s, tilt, t_end, output = runs["2.5"]  # the same fall, which stops this run
     assert s["fell"] is True and s["falling_at_end"] is False and tilt > 0.8
     assert s["fall_time"] == pytest.approx(t_end) and "FELL at" in output
 

@@ -207,7 +207,8 @@ class SimulationSummary:
     wall_time: float
     pushes: list[PushResponse]
     falling_at_end: bool
-    """the run ended with the base tilted past 0.5 rad, not yet down: counted in fell"""
+    """the run ended with the base tilted past ``closed_loop.END_TILT``, not yet down:
+    counted in fell"""
     final_tilt: float
     """tilt of the base from upright at the run's end [rad]"""
 

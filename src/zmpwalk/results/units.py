@@ -80,7 +80,8 @@ COLUMNS: dict[str, dict[str, str]] = {
 
 
 RUN_SUMMARY: dict[str, str] = {
-    "simulation.fall_time": "s: the tick the robot fell at (null: it did not)",
+    "simulation.fall_time": "s: the tick the robot fell at, or the run's last one when it "
+    "ended falling (falling_at_end) (null: it did not)",
     "simulation.final_tilt": "rad: tilt of the base from upright at the run's end",
     "simulation.duration": "s: simulated time",
     "simulation.distance_walked": "m: horizontal distance of MuJoCo's CoM, start to end",

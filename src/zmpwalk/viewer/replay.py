@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from zmpwalk.results.sim_files import fall_state
 from zmpwalk.viewer.recording import RecordedRun
 from zmpwalk.viewer.scene import Scene
 
@@ -121,7 +122,7 @@ class ReplayViewer:
         lines = [f"**{s.get('command', 'plan')}** `{self.run.dir.name}`"]
         if sim:
             z = sim.get("zmp_error") or {}
-            lines.append(f"fell: {'yes' if sim.get('fell') else 'no'}")
+            lines.append(fall_state(sim))
             if z:
                 lines.append(f"ZMP error rms {z['rms'] * 1e3:.1f} mm, max {z['max'] * 1e3:.1f} mm")
         lines.append(
