@@ -229,13 +229,6 @@ class RecoveryConfig(Config):
         "feet's midpoint (or after 4 stand_time)", "m", gt=0.0, cli=False,
     )  # fmt: skip
 
-    def stand_margin_for(self, sole_length: float) -> float:
-        """The stand's margin [m] for soles ``sole_length`` [m] long: ``stand_margin``,
-        or ``stand_depth`` of half the sole length."""
-        if self.stand_margin is not None:
-            return self.stand_margin
-        return self.stand_depth * 0.5 * sole_length
-
     def check(self) -> None:
         if (
             self.stand_after_capture

@@ -141,10 +141,11 @@ def _stand_margin(recovery: RecoveryConfig | None, sole: SoleShape) -> float:
     a stand would start a standing recovery at once) leaves the stand out."""
     if recovery is None or not recovery.stand_after_capture:
         return math.inf
-    margin = recovery.stand_margin_for(sole.length)
     deepest = 0.5 * sole.length
     if recovery.stand_margin is None:
+        margin = recovery.stand_depth * deepest
         return margin if margin > recovery.capture_margin else math.inf
+    margin = recovery.stand_margin
     if margin >= deepest:
         raise InvalidParameter(
             "recovery.stand_margin",
@@ -219,7 +220,8 @@ class OnlineWalker:
             )
         self.stand_margin = _stand_margin(recovery, self.sole)
         """[m] how far inside both feet's polygon a recovery step lands the capture point
-        to end the recovery standing (``RecoveryConfig.stand_margin_for`` the sole)"""
+        to end the recovery standing (``RecoveryConfig.stand_margin``, or its
+        ``stand_depth`` of half this sole's length; inf: no stand)"""
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)
         self._estimate: CoMState | None = None
         self._recovering = 0  # recovery steps left (0: none)
@@ -655,9 +657,9 @@ class OnlineWalker:
 
     def _captured(self) -> bool:
         """Whether the estimated capture point lies :attr:`stand_margin` inside the double
-        support polygon of the feet now on the ground: the recovery has caught it."""
-        rc = self.recovery
-        if rc is None or not rc.stand_after_capture or self._estimate is None:
+        support polygon of the feet now on the ground: the recovery has caught it (never
+        without a stand: the margin is inf)."""
+        if self._estimate is None:
             return False
         poly = self.support_polygon("double")
         return signed_distance_inside(self.capture_point(self._estimate), poly) >= self.stand_margin
