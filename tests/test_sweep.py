@@ -74,10 +74,11 @@ def test_six_runs_six_rows_with_their_seeds_and_values(serial_sweep: Path) -> No
     assert all(0.6 <= f <= 1.0 for f in frictions) and len(set(frictions)) == 6
     for r in rows:
         assert r["fell"] == "False" and r["error"] == "" and r["recovery_steps"] == "0"
+        assert r["falling_at_end"] == "False" and 0.0 <= float(r["final_tilt"]) < 0.1
         assert 0.0 < float(r["zmp_rms"]) <= float(r["zmp_max"])
         assert float(r["wall_time"]) > 0.0
     summary = yaml.safe_load((serial_sweep / "summary.json").read_text())
-    assert summary["finished"] == 6 and summary["falls"] == 0
+    assert summary["finished"] == 6 and summary["falls"] == summary["falling_at_end"] == 0
     assert {b["value"] for b in summary["parameters"]["mass_scale"]["bins"]} == {0.95, 1.05}
     assert (serial_sweep / "sweep_friction.png").stat().st_size > 10_000
     assert (serial_sweep / "sweep_mass_scale.png").stat().st_size > 10_000
@@ -148,6 +149,45 @@ def test_a_changed_spec_in_the_same_folder_is_refused(serial_sweep: Path, tmp_pa
         run_sweep(_write(tmp_path, {**SPEC, "seed": 12}), serial_sweep, workers=1, progress=False)
     assert err.value.field == "out" and "another spec" in err.value.message
     assert (serial_sweep / "results.csv").read_bytes() == before
+
+
+def test_a_results_file_without_todays_columns_is_refused_naming_them(
+    serial_sweep: Path, tmp_path: Path
+) -> None:
+    # a results.csv written before falling_at_end / final_tilt were columns: resuming it
+    # would mix two fall rules in one file
+    out = tmp_path / "old"
+    out.mkdir()
+    (out / "sweep.json").write_bytes((serial_sweep / "sweep.json").read_bytes())
+    lines = (serial_sweep / "results.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    cut = [header.index("falling_at_end"), header.index("final_tilt")]
+    old = [",".join(c for i, c in enumerate(line.split(",")) if i not in cut) for line in lines[:3]]
+    (out / "results.csv").write_text("\n".join(old) + "\n")
+    before = (out / "results.csv").read_bytes()
+    with pytest.raises(SpecError) as err:
+        run_sweep(_write(tmp_path, SPEC), out, workers=1, progress=False)
+    assert err.value.field == "out"
+    assert "lacks falling_at_end, final_tilt" in err.value.message
+    assert (out / "results.csv").read_bytes() == before
+
+
+def test_a_run_ending_mid_fall_is_a_fall_in_its_row_and_the_summary(tmp_path: Path) -> None:
+    # the stand of test_cli_sim's mid-fall test: 40 N s forward on the ankles alone, ended
+    # while it tips (1.4 s) and carried to its fall (2.5 s)
+    spec = {
+        "run": "stand",
+        "options": {"push_time": 1.0, "push_impulse": 40.0, "push_direction": "x",
+                    "stepping": False},
+        "vary": {"duration": {"values": [1.4, 2.5]}},
+    }  # fmt: skip
+    result = run_sweep(_write(tmp_path, spec), tmp_path / "o", workers=1, progress=False)
+    rows = {r["duration"]: r for r in result.rows}
+    tipping, fallen = rows[1.4], rows[2.5]
+    assert tipping["fell"] and tipping["falling_at_end"] and 0.5 < tipping["final_tilt"] < 0.8
+    assert fallen["fell"] and not fallen["falling_at_end"] and fallen["fall_time"] < 2.5
+    summary = yaml.safe_load((tmp_path / "o" / "summary.json").read_text())
+    assert summary["falls"] == 2 and summary["falling_at_end"] == 1
 
 
 def test_the_digest_ignores_layout_but_not_the_order_of_vary() -> None:
@@ -518,5 +558,6 @@ def test_a_row_is_what_simulate_run_gives_for_the_same_settings(
     assert run.recovery is not None and len(run.recovery.steps) >= 1  # the push calls for steps
     assert row["recovery_steps"] == len(run.recovery.steps)
     assert (row["fell"], row["fall_time"]) == (s.fell, s.fall_time)
+    assert (row["falling_at_end"], row["final_tilt"]) == (s.falling_at_end, s.final_tilt)
     assert (row["zmp_rms"], row["zmp_max"]) == (s.zmp_error.rms, s.zmp_error.max)
     assert row["inside_share"] == s.zmp_inside_support_share

@@ -13,9 +13,11 @@ from zmpwalk.sweep.spec import RunSpec, SweepSpec, model_rng, sensor_seed
 
 METRICS = (
     "fell", "fall_time", "distance_ratio", "zmp_rms", "zmp_max", "inside_share",
-    "recovery_steps", "wall_time", "error",
+    "recovery_steps", "wall_time", "error", "falling_at_end", "final_tilt",
 )  # fmt: skip
-"""the result columns of a run, after its index, its seed and its varied parameters"""
+"""the result columns of a run, after its index, its seed and its varied parameters
+(``fell`` counts a run that ends with the base tilted past ``closed_loop.END_TILT``;
+``falling_at_end`` marks those, ``final_tilt`` [rad] is the base's tilt at the end)"""
 
 
 def execute_run(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
@@ -47,6 +49,8 @@ def execute_run(spec: SweepSpec, run: RunSpec) -> dict[str, Any]:
             inside_share=summary.zmp_inside_support_share,
             recovery_steps=recovery_steps,
             error=None,
+            falling_at_end=summary.falling_at_end,
+            final_tilt=summary.final_tilt,
         )
     except Exception as err:  # one run's failure is its row, the campaign goes on
         text = (str(err).strip().splitlines() or [""])[0]

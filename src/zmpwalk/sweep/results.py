@@ -48,7 +48,7 @@ def parse_row(spec: SweepSpec, row: dict[str, str]) -> dict[str, Any]:
             out[key] = None
         elif key in ("run", "seed", "recovery_steps"):
             out[key] = int(text)
-        elif key == "fell":
+        elif key in ("fell", "falling_at_end"):
             out[key] = text == "True"
         elif key == "error":
             out[key] = text
@@ -136,7 +136,7 @@ class ResultsFile:
         reader = csv.reader(io.StringIO(text))
         header = tuple(next(reader))
         if header != self.columns:
-            raise SpecError("out", f"{self.path}'s columns are not this spec's", spec_key=False)
+            raise SpecError("out", _header_mismatch(self.path, header, self.columns), spec_key=False)
         done = {}
         for cells in reader:
             if len(cells) != len(header):
@@ -173,3 +173,16 @@ def _write_atomic(path: Path, text: str) -> None:
 
 def write_json(path: Path, data: Any) -> None:
     _write_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def _header_mismatch(path: Path, header: tuple[str, ...], expected: tuple[str, ...]) -> str:
+    """Why ``path``'s header cannot be resumed: the columns it lacks or has beyond ours."""
+    missing = [c for c in expected if c not in header]
+    extra = [c for c in header if c not in expected]
+    parts = [f"lacks {', '.join(missing)}"] if missing else []
+    parts += [f"has {', '.join(extra)} beyond them"] if extra else []
+    why = "; ".join(parts) or "its columns are in another order"
+    return (
+        f"{path}'s columns are not this spec's ({why}): another spec or zmpwalk version "
+        "wrote it; resume with that one or write to a new folder"
+    )
