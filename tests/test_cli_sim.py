@@ -80,9 +80,12 @@ def test_a_run_that_ends_mid_fall_is_a_fall(tmp_path) -> None:
     assert s["final_tilt"] == pytest.approx(tilt, abs=1e-6)
     assert s["fall_time"] == pytest.approx(t_end)
     assert "FALLING at the run's end" in output and "did not fall" not in output
+    assert f"falling when the run ended {t_end - 1.0:.2f} s after it" in output
+    assert " fell " not in output
     s, tilt, t_end, output = runs["2.5"]  # the same fall, which stops this run
     assert s["fell"] is True and s["falling_at_end"] is False and tilt > 0.8
     assert s["fall_time"] == pytest.approx(t_end) and "FELL at" in output
+    assert f"fell {t_end - 1.0:.2f} s after it" in output
 
 
 def test_stand_with_push_and_dance(tmp_path) -> None:

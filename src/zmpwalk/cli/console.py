@@ -141,12 +141,16 @@ def _push_line(push: dict[str, Any], command: str, sim: dict[str, Any]) -> str:
     end = sim["fall_time"] if sim["fell"] else sim["duration"]
     left = end - push["time"]  # [s] of the run after the push
     later = [p for p in sim["pushes"] if push["time"] < p["time"] < end]
+    falling = bool(sim.get("falling_at_end"))  # fall_time is then the run's last tick
     if command == "walk":
         settle = "(settling is measured standing)"
     elif push["settle_time"] is None and sim["fell"] and not later:
-        settle = f"fell {left:.2f} s after it"
+        settle = f"falling when the run ended {left:.2f} s after it" if falling else (
+            f"fell {left:.2f} s after it"
+        )
     elif push["settle_time"] is None and sim["fell"]:
-        settle = f"did not settle before the next push (a fall at {end:.2f} s)"
+        fall = "falling at the run's end" if falling else "a fall"
+        settle = f"did not settle before the next push ({fall} at {end:.2f} s)"
     elif push["settle_time"] is None and left < push["duration"] + PUSH_WINDOW:
         settle = f"did not settle in the {left:.2f} s the run lasted after it"
     elif push["settle_time"] is None:
