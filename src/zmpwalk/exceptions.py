@@ -8,7 +8,23 @@ from __future__ import annotations
 
 
 class ZmpwalkError(Exception):
-    """Root of every error raised by zmpwalk."""
+    """Root of every error raised by zmpwalk.
+
+    Each pickles with its attributes (``field``, ``spectral_radius``, ...), whatever its
+    constructor takes, so that an error raised in a worker process (multiprocessing,
+    Ray) reaches the caller as itself.
+    """
+
+    def __reduce__(self) -> tuple:
+        return _restore, (type(self), self.args, self.__dict__.copy())
+
+
+def _restore(cls: type[ZmpwalkError], args: tuple, state: dict) -> ZmpwalkError:
+    """An unpickled error: its message arguments and attributes, without its constructor."""
+    err = cls.__new__(cls)
+    err.args = args
+    err.__dict__.update(state)
+    return err
 
 
 class InvalidParameter(ZmpwalkError, ValueError):
