@@ -477,6 +477,21 @@ def test_an_errors_unit_in_brackets_reaches_the_terminal(tmp_path) -> None:
     assert_refused(proc, "must be > 0 [s], got 0")
 
 
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--single-support", "0.001"], ("--single-support", ">= dt = 0.005 s", "0.001")),
+        (["--dt", "0.01", "--double-support", "0.006"], ("--double-support", ">= dt = 0.01 s")),
+    ],
+    ids=["single-support", "double-support"],
+)  # fmt: skip
+def test_a_phase_shorter_than_a_sample_is_refused(tmp_path, args, words) -> None:
+    """A 1 ms single support at 5 ms samples planned a swing no sample saw."""
+    out = tmp_path / "o"
+    assert_refused(zmpwalk("plan", "--steps", "2", *args, "--out", str(out)), *words)
+    assert not out.exists()
+
+
 def test_a_command_file_row_past_the_limits_names_the_file(tmp_path) -> None:
     commands = tmp_path / "cmd.csv"
     commands.write_text("t,vx,vy,wz\n0,0.1,0,0\n2,0,0.9,0\n")

@@ -20,8 +20,8 @@ import numpy as np
 
 from zmpwalk.config import Config, param
 from zmpwalk.constants import Side
-from zmpwalk.exceptions import InvalidParameter, check_positive
-from zmpwalk.footsteps.footstep import Footstep, FootstepPlan
+from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, check_positive
+from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, StepTiming
 from zmpwalk.reference.swing_foot import SwingSegment
 
 PHASES = ("double", "left", "right")
@@ -80,6 +80,17 @@ def zmp_point(step: Footstep, config: GaitConfig) -> np.ndarray:
     return step.point_in_world(np.array([ox, oy]))
 
 
+def _check_phases_sampled(timing: StepTiming, dt: float) -> None:
+    """Refuse a single or double support shorter than a sample period (it would pass
+    between two samples, the swing foot arriving unseen)."""
+    for name in ("single_support", "double_support"):
+        value = getattr(timing, name)
+        if value < dt * (1.0 - 1e-9):
+            raise InvalidFootstepPlan(
+                name, f"must be >= dt = {dt:g} s (one sample), got {value:g} s", owner=StepTiming
+            )
+
+
 def sample_gait(plan: FootstepPlan, dt: float, config: GaitConfig | None = None) -> GaitSamples:
     """Sample the ZMP reference, feet and phases of ``plan`` at period ``dt`` [s].
 
@@ -89,6 +100,7 @@ def sample_gait(plan: FootstepPlan, dt: float, config: GaitConfig | None = None)
     dt = check_positive("dt", dt)
     cfg = config or GaitConfig()
     timing = plan.timing
+    _check_phases_sampled(timing, dt)
     steps = plan.footsteps
     t_ss, t_ds = timing.single_support, timing.double_support
     total = timing.initial_standing + plan.n_steps * (t_ds + t_ss) + t_ds + timing.final_standing
