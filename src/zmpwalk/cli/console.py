@@ -145,9 +145,8 @@ def _push_line(push: dict[str, Any], command: str, sim: dict[str, Any]) -> str:
     if command == "walk":
         settle = "(settling is measured standing)"
     elif push["settle_time"] is None and sim["fell"] and not later:
-        settle = f"falling when the run ended {left:.2f} s after it" if falling else (
-            f"fell {left:.2f} s after it"
-        )
+        fell = "falling when the run ended" if falling else "fell"
+        settle = f"{fell} {left:.2f} s after it"
     elif push["settle_time"] is None and sim["fell"]:
         fall = "falling at the run's end" if falling else "a fall"
         settle = f"did not settle before the next push ({fall} at {end:.2f} s)"

@@ -136,7 +136,9 @@ class ResultsFile:
         reader = csv.reader(io.StringIO(text))
         header = tuple(next(reader))
         if header != self.columns:
-            raise SpecError("out", _header_mismatch(self.path, header, self.columns), spec_key=False)
+            raise SpecError(
+                "out", _header_mismatch(self.path, header, self.columns), spec_key=False
+            )
         done = {}
         for cells in reader:
             if len(cells) != len(header):
