@@ -492,6 +492,20 @@ def test_a_phase_shorter_than_a_sample_is_refused(tmp_path, args, words) -> None
     assert not out.exists()
 
 
+def test_a_qp_backend_that_is_not_installed_is_one_line(tmp_path) -> None:
+    """osqp is offered by --qp-backend but not installed by zmpwalk[test]: qpsolvers'
+    SolverNotFound traceback, exit 1."""
+    import importlib.util
+
+    if importlib.util.find_spec("osqp") is not None:
+        pytest.skip("osqp is installed here")
+    for args in (["plan", "--controller", "qp"], ["walk", "--velocity", "0.2,0,0"]):
+        out = tmp_path / args[0]
+        proc = zmpwalk(*args, "--qp-backend", "osqp", "--out", str(out))
+        assert_refused(proc, "--qp-backend", "'osqp' is not installed", "pip install osqp")
+        assert not out.exists()
+
+
 def test_a_command_file_row_past_the_limits_names_the_file(tmp_path) -> None:
     commands = tmp_path / "cmd.csv"
     commands.write_text("t,vx,vy,wz\n0,0.1,0,0\n2,0,0.9,0\n")

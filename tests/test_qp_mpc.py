@@ -229,3 +229,20 @@ def test_fixed_plan_matches_preview_and_keeps_zmp_inside() -> None:
           f"least ZMP margin {min(margins) * 1e3:.1f} mm")  # fmt: skip
     assert diff.max() < 3e-3
     assert min(margins) >= -1e-6
+
+
+@pytest.mark.parametrize("backend", ["daqp", "quadprog", "proxqp", "osqp"])
+def test_a_backend_that_is_not_installed_is_refused_when_configured(backend: str) -> None:
+    import importlib.util
+
+    from zmpwalk.exceptions import InvalidParameter
+    from zmpwalk.online import FixedPlanConfig
+
+    package = {"proxqp": "proxsuite"}.get(backend, backend)
+    for config in (QpMpcConfig, FixedPlanConfig):
+        if importlib.util.find_spec(package) is not None:
+            assert config(backend=backend).backend == backend
+            continue
+        with pytest.raises(InvalidParameter) as err:
+            config(backend=backend)
+        assert err.value.field == "backend" and f"pip install {package}" in err.value.message

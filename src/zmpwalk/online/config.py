@@ -12,6 +12,20 @@ from zmpwalk.exceptions import InvalidParameter
 
 BACKENDS: tuple[str, ...] = ("daqp", "quadprog", "proxqp", "osqp")
 """qpsolvers backends the walking QP is tested with (daqp measured fastest here)"""
+BACKEND_PACKAGES = {"daqp": "daqp", "quadprog": "quadprog", "proxqp": "proxsuite", "osqp": "osqp"}
+"""the PyPI package of each backend (zmpwalk[bench] installs them all)"""
+
+
+def check_backend(backend: str) -> None:
+    """Refuse a backend qpsolvers cannot find installed (daqp is a dependency)."""
+    import qpsolvers
+
+    if backend not in qpsolvers.available_solvers:
+        raise InvalidParameter(
+            "backend",
+            f"{backend!r} is not installed: pip install {BACKEND_PACKAGES[backend]} "
+            "(or zmpwalk[bench]), or use daqp",
+        )
 
 
 def _check_period_multiple(name: str, value: float, base_name: str, base: float) -> int:
@@ -95,6 +109,7 @@ class QpMpcConfig(Config):
 
     def check(self) -> None:
         _check_period_multiple("sampling_period", self.sampling_period, "dt", self.dt)
+        check_backend(self.backend)
 
     @property
     def ticks_per_sample(self) -> int:
@@ -121,6 +136,9 @@ class FixedPlanConfig(Config):
         1.0, "weight on the capture point (DCM) distance to the last ZMP target", "1/m^2", ge=0.0
     )
     zmp_margin: float = param(1e-3, "ZMP safety margin inside the sole edges", "m", ge=0.0)
+
+    def check(self) -> None:
+        check_backend(self.backend)
 
 
 @dataclass(frozen=True)
