@@ -37,12 +37,20 @@ class Push(Config):
 
 
 def check_pushes(pushes: tuple[Push, ...], run_duration: float) -> None:
-    """Refuse a push that would start after the run ends (``run_duration`` [s])."""
+    """Refuse a push that would start, or go on, after the run ends (``run_duration``
+    [s]): its impulse would not be delivered in full."""
     for p in pushes:
         if p.time >= run_duration:
             raise InvalidParameter(
                 "time",
                 f"a push at {p.time:g} s lies past the end of the run ({run_duration:.2f} s)",
+                owner=Push,
+            )
+        if p.time + p.duration > run_duration + 1e-9:
+            raise InvalidParameter(
+                "duration",
+                f"a push from {p.time:g} s over {p.duration:g} s ends past the end of the run "
+                f"({run_duration:.2f} s): at most {run_duration - p.time:.3g} s",
                 owner=Push,
             )
 
