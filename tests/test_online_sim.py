@@ -14,6 +14,7 @@ from zmpwalk.online.commands import Command, CommandSchedule
 from zmpwalk.online.source import OnlineWalk
 from zmpwalk.pattern import PatternConfig
 from zmpwalk.pipeline import RunSettings, simulate_run
+from zmpwalk.results.files import read_csv
 
 SCHEDULE = CommandSchedule(
     [
@@ -88,6 +89,28 @@ def test_malformed_commands_file_names_row_and_column(tmp_path, text, words) -> 
     for word in words:
         assert word in result.output
     assert not (tmp_path / "o").exists()
+
+
+def test_a_schedule_starting_later_stands_until_its_first_row(tmp_path) -> None:
+    """Rows at t = 2 s and later: the feet stay where they stand for 2 s, then walk;
+    the walk is the one of a schedule that says zero from t = 0 (trajectory.csv)."""
+    late, explicit = tmp_path / "late.csv", tmp_path / "explicit.csv"
+    late.write_text("t,vx,vy,wz\n2,0.2,0,0\n")
+    explicit.write_text("t,vx,vy,wz\n0,0,0,0\n2,0.2,0,0\n")
+    tables = {}
+    for path in (late, explicit):
+        out = tmp_path / path.stem
+        args = ["plan", "--commands", str(path), "--duration", "4", "--out", str(out)]
+        result = CliRunner().invoke(app, args)
+        assert result.exit_code == 0, result.output
+        tables[path.stem] = read_csv(out / "trajectory.csv")
+    names, late_rows = tables["late"]
+    assert tables["explicit"][0] == names
+    np.testing.assert_array_equal(late_rows, tables["explicit"][1])
+    t = late_rows[:, names.index("t")]
+    feet = late_rows[:, [names.index(c) for c in ("left_x", "left_y", "right_x", "right_y")]]
+    assert np.ptp(feet[t <= 2.0], axis=0).max() == 0.0  # standing until the first row
+    assert np.ptp(feet[:, [0, 2]], axis=0).min() > 0.1  # then both feet walk forward
 
 
 def test_a_command_beyond_the_step_limits_is_refused_with_the_maximum(tmp_path) -> None:

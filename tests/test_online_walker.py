@@ -267,6 +267,15 @@ def test_command_file(tmp_path) -> None:
     sched = load_commands(good)
     assert sched.at(0.0) == (0.2, 0.0, 0.0) and sched.at(3.0) == (0.0, 0.1, 0.0)
     assert sched.at(2.4999) == (0.2, 0.0, 0.0)
+    # a spreadsheet's byte-order mark before the header reads as the same file
+    marked = tmp_path / "bom.csv"
+    marked.write_bytes(b"\xef\xbb\xbf" + good.read_bytes())
+    assert load_commands(marked).rows == sched.rows
+    # before its first row's t the schedule commands nothing (the walker stands)
+    late = tmp_path / "late.csv"
+    late.write_text("t,vx,vy,wz\n2,0.2,0,0\n")
+    assert load_commands(late).at(1.99) == (0.0, 0.0, 0.0)
+    assert load_commands(late).at(2.0) == (0.2, 0.0, 0.0)
     for text, row, col in (
         ("t,vx,vy,wz\n0,0.2,0,0\n1,abc,0,0\n", 3, "vx"),
         ("t,vx,vy,wz\n0,0.2,0,0\n0,0,0,0\n", 3, "t"),

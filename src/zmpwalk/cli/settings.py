@@ -118,7 +118,8 @@ velocity_option = option(
 )  # fmt: skip
 commands_option = option(
     "--commands", group="walk", type=Path, default=None, sets=("commands",),
-    help="walk online under a schedule: a CSV with columns t,vx,vy,wz, each held from its t",
+    help="walk online under a schedule: a CSV with columns t,vx,vy,wz, each held from its t "
+    "(standing before the first; rows past --duration are not reached)",
 )  # fmt: skip
 duration_option = option(
     "--duration", group="walk", type=float, default=None, sets=("duration",),

@@ -24,7 +24,8 @@ class Command(NamedTuple):
 
 
 class CommandSchedule:
-    """Commands in time order; each holds from its ``t`` until the next one's."""
+    """Commands in time order; each holds from its ``t`` until the next one's, and
+    before the first row's ``t`` the command is zero (the walker stands)."""
 
     def __init__(
         self, rows: tuple[Command, ...] | list[Command], source: str | None = None
@@ -46,8 +47,10 @@ class CommandSchedule:
         return cls((Command(0.0, float(vx), float(vy), float(wz)),))
 
     def at(self, t: float) -> tuple[float, float, float]:
-        """The command (vx, vy, wz) in force at time ``t`` [s] (the first row's before it)."""
-        i = max(0, bisect.bisect_right(self._times, t + 1e-12) - 1)
+        """The command (vx, vy, wz) in force at time ``t`` [s] (zero before the first row)."""
+        i = bisect.bisect_right(self._times, t + 1e-12) - 1
+        if i < 0:
+            return (0.0, 0.0, 0.0)
         r = self.rows[i]
         return (r.vx, r.vy, r.wz)
 
@@ -63,7 +66,7 @@ def load_commands(path: str | Path) -> CommandSchedule:
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # (a byte-order mark, as spreadsheets write)
     except UnicodeDecodeError as exc:
         raise CommandFileError(
             f"{p}: not a UTF-8 text file (byte {exc.start}); give a CSV t,vx,vy,wz"
