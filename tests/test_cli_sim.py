@@ -345,3 +345,32 @@ def test_each_push_is_judged_up_to_the_next_and_a_fall_named_after_the_last(tmp_
     lines = [x.strip() for x in result.output.splitlines() if x.strip().startswith("push ")]
     assert lines[0].endswith(f"settled in {first['settle_time']:.2f} s")
     assert lines[1].endswith(f"fell {sim['fall_time'] - 2.5:.2f} s after it")
+
+
+def _documented_columns(name: str) -> list[str]:
+    """The column names of docs/results.md's table under the heading of ``name``."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "results.md").read_text()
+    section = text.split(f"### `{name}`", 1)[1].split("\n#", 1)[0]
+    return [line.split("`")[1] for line in section.splitlines() if line.startswith("| `")]
+
+
+def test_every_csv_has_the_columns_its_units_and_docs_list_in_order(tmp_path) -> None:
+    """A pushed online walk writes all five CSVs; summary.json's units and
+    docs/results.md list each one's columns in the file's order (columns are read by
+    position too)."""
+    out = tmp_path / "walk"
+    args = ["walk", "--velocity", "0.2,0,0", "--duration", "2", "--no-video", "--push-time",
+            "1.5", "--push-impulse", "15", "--push-direction", "y", "--out", str(out)]  # fmt: skip
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    units = json.loads((out / "summary.json").read_text())["units"]
+    for name in ("trajectory.csv", "joints.csv", "sim.csv", "footsteps.csv", "landings.csv"):
+        header = (out / name).read_text().splitlines()[0].split(",")
+        listed, documented = list(units[name]), _documented_columns(name)
+        if name == "joints.csv":  # base pose, then one column per joint
+            assert documented[-1] == "<joint name>" and len(header) > len(documented)
+            documented = documented[:-1]
+            header = header[: len(documented)]
+            listed = listed[: len(documented)]
+        assert listed == header, name
+        assert documented == header, name

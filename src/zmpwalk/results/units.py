@@ -20,9 +20,11 @@ COLUMNS: dict[str, dict[str, str]] = {
         "zmp_y": "m: cart-table ZMP of the pattern",
         "zmp_ref_x": "m: ZMP reference",
         "zmp_ref_y": "m: ZMP reference",
-        **{f"{s}_{a}": "m: sole position" for s in ("left", "right") for a in _XYZ},
-        "left_yaw": "rad: sole heading",
-        "right_yaw": "rad: sole heading",
+        **{
+            f"{s}_{a}": "rad: sole heading" if a == "yaw" else "m: sole position"
+            for s in ("left", "right")
+            for a in (*_XYZ, "yaw")
+        },
         "phase": "text: support phase, double, left or right (the support foot)",
     },
     "footsteps.csv": {
