@@ -99,6 +99,31 @@ def test_a_urdf_given_as_robot_says_a_description_is_needed(tmp_path) -> None:
     assert_refused(proc, "URDF", "description YAML")
 
 
+@pytest.mark.parametrize(
+    ("edit", "words"),
+    [
+        (("urdf: humanoid.urdf", "urdf: humanoid2.urdf"),
+         ("--robot: robot.yaml: urdf:", "humanoid2.urdf does not exist")),
+        (("end_frame: left_sole", "end_frame: left_hand"),
+         ("--robot: robot.yaml: limbs: no limb's end_frame is the left sole 'left_sole' "
+          "(soles.left.frame)",)),
+    ],
+    ids=["urdf", "leg-end-frame"],
+)  # fmt: skip
+def test_a_description_error_names_the_flag_the_file_and_its_key(tmp_path, edit, words) -> None:
+    """They read 'robot.yaml.urdf: ...' (a file of that name) and 'soles.left.frame: no
+    limb ends at ...' (no file, and the limbs' key at fault unnamed)."""
+    desc = (BUNDLED_URDF.parent / "humanoid.yaml").read_text()
+    assert edit[0] in desc
+    (tmp_path / "humanoid.urdf").symlink_to(BUNDLED_URDF)  # (the copy sits elsewhere)
+    bad = tmp_path / "robot.yaml"
+    bad.write_text(desc.replace(*edit, 1))
+    out = tmp_path / "o"
+    proc = zmpwalk("plan", "--robot", str(bad), "--steps", "2", "--out", str(out))
+    assert_refused(proc, *words)
+    assert not out.exists()
+
+
 def test_a_wrong_sole_frame_names_the_sole_field(tmp_path) -> None:
     desc = (BUNDLED_URDF.parent / "humanoid.yaml").read_text()
     bad = tmp_path / "robot.yaml"

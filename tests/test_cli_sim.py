@@ -262,10 +262,21 @@ def test_an_unknown_opengl_backend_gives_a_note_and_no_video(tmp_path) -> None:
             "past the end of the run",
         ),
         (
-            ["stand", "--duration", "1", "--push-time", "0.5", "--push-impulse", "5",
-             "--push-direction", "x", "--push-duration", "10"],
+            [
+                "stand",
+                "--duration",
+                "1",
+                "--push-time",
+                "0.5",
+                "--push-impulse",
+                "5",
+                "--push-direction",
+                "x",
+                "--push-duration",
+                "10",
+            ],
             "--push-duration: a push from 0.5 s over 10 s ends past the end of the run",
-        ),  # fmt: skip
+        ),
         (["stand", "--push-impulse", "5", "--push-direction", "up"], "push-direction"),
         (["stand", "--duration", "-1"], "duration"),
         (

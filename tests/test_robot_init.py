@@ -189,7 +189,7 @@ def test_a_max_step_width_narrower_than_a_stance_is_refused(tmp_path: Path) -> N
     )
     for changes, bound in cases:
         with pytest.raises(
-            RobotDescriptionError, match=r"robot\.yaml\.max_step_width: must be >= " + bound
+            RobotDescriptionError, match=r"robot\.yaml: max_step_width: must be >= " + bound
         ):
             load_description(_description(tmp_path, URDF, **changes))
 

@@ -37,7 +37,7 @@ def message_of(err: ZmpwalkError) -> str:
     ctx = click.get_current_context(silent=True)
     text = str(err)
     by_flag = ctx is not None and "robot_name" in ctx.params  # (--robot; a spec's key stays)
-    if isinstance(err, RobotDescriptionError) and text.startswith("robot: ") and by_flag:
+    if isinstance(err, RobotDescriptionError) and by_flag:  # (a description's own key follows)
         return "--robot: " + text.removeprefix("robot: ")
     if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
         return text  # (a sweep spec's key: spec_key, not a flag of the same name)

@@ -136,8 +136,11 @@ class RobotDescription:
             if limb.end_frame == frame:
                 return limb
         ends = [limb.end_frame for limb in self.limbs]
+        where = f"{self.source.name}: " if self.source is not None else ""
+        key = f"soles.{side}." + ("name" if self.soles[side].parent is not None else "frame")
         raise RobotDescriptionError(
-            f"soles.{side}.frame: no limb ends at {frame!r}; the limbs end at {ends}"
+            f"{where}limbs: no limb's end_frame is the {side} sole {frame!r} ({key}); the "
+            f"limbs end at {ends}"
         )
 
     def __repr__(self) -> str:
@@ -233,6 +236,17 @@ def load_description(path: str | Path) -> RobotDescription:
         raise RobotDescriptionError(f"robot: {p} is not valid YAML ({yaml_problem(err)})") from err
     if not isinstance(data, dict):
         raise RobotDescriptionError(f"robot: {p} must hold a mapping")
+    try:
+        return _parse(p, data)
+    except RobotDescriptionError as err:  # 'humanoid.yaml.urdf: ...' -> 'humanoid.yaml: urdf: ...'
+        text = str(err)
+        if text.startswith(f"{p.name}."):
+            text = f"{p.name}: {text[len(p.name) + 1 :]}"
+        raise RobotDescriptionError(text) from None
+
+
+def _parse(p: Path, data: dict[str, Any]) -> RobotDescription:
+    """The description ``data`` read from ``p``; errors name the key as ``p.name.key``."""
     where = p.name
     _known(data, KEYS, where)
     urdf = _resolve_urdf(_require(data, "urdf", str, where), p.parent)
