@@ -654,7 +654,13 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
          "--qp-sampling-period: must divide the step timing into whole samples (--double-support: "
          "must be a whole multiple of sampling_period = 0.5 s, got 0.1 s)"),
         (["plan", "--velocity", "0.1,0,0", "--double-support", "0.15"],
-         "--double-support: must be a whole multiple of sampling_period = 0.1 s, got 0.15 s"),
+         "--double-support: must be a whole multiple of --qp-sampling-period = 0.1 s, got 0.15 s"),
+        (["plan", "--controller", "mpc", "--rw", "1e-6"],
+         "increase --rw (1e-3 is stable at --np = --nc = --nl = 320) and/or add the DARE "
+         "terminal cost (--terminal-cost)"),
+        (["plan", "--controller", "mpc", "--rw", "1e-6", "--terminal-cost"],
+         "with the terminal cost a slow pole stays unstable at small --rw under the log "
+         "weights: increase --rw (3e-5 is stable"),
         (["stand", "--step-width", "0.05"],
          "--step-width: footsteps[1] of the generated stand: step width 0.050 m is below"),
         (["walk", "--robot", "nosuch"], "--robot: nosuch is not a file"),

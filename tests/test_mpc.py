@@ -83,6 +83,20 @@ def test_unstable_design_is_refused_with_radius() -> None:
     assert stable.gains.spectral_radius < 1.0
 
 
+def test_the_refusals_advice_is_a_stable_design() -> None:
+    """Each refusal names a remedy; the designs it names are stable."""
+    with pytest.raises(UnstableDesign) as plain:
+        ZmpMpc(MpcConfig(Np=320, Nc=320, Nl=320, r_w=1e-6))
+    assert "1e-3 is stable" in str(plain.value) and "add the DARE terminal cost" in str(plain.value)
+    with pytest.raises(UnstableDesign) as terminal:
+        ZmpMpc(MpcConfig(Np=320, Nc=320, Nl=320, r_w=1e-6, terminal_cost=True))
+    assert "3e-5 is stable" in str(terminal.value) and "add the DARE" not in str(terminal.value)
+    assert set(terminal.value.fields) <= set(MpcConfig.__dataclass_fields__)
+    for r_w, with_terminal in ((1e-3, False), (3e-5, True)):
+        design = MpcConfig(Np=320, Nc=320, Nl=320, r_w=r_w, terminal_cost=with_terminal)
+        assert ZmpMpc(design).gains.spectral_radius < 1.0
+
+
 def test_terminal_cost_stabilises() -> None:
     with pytest.raises(UnstableDesign):
         ZmpMpc(MpcConfig(r_w=1e-4))

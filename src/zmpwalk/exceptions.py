@@ -54,10 +54,21 @@ class ResultFileError(ZmpwalkError, ValueError):
 
 
 class UnstableDesign(ZmpwalkError, ValueError):
-    """A controller design whose closed loop is not asymptotically stable."""
+    """A controller design whose closed loop is not asymptotically stable.
 
-    def __init__(self, message: str, spectral_radius: float) -> None:
+    ``fields`` are the settings of ``owner`` the message names (the command line writes
+    their flags there)."""
+
+    def __init__(
+        self,
+        message: str,
+        spectral_radius: float,
+        fields: tuple[str, ...] = (),
+        owner: type | None = None,
+    ) -> None:
         self.spectral_radius = spectral_radius
+        self.fields = fields
+        self.owner = owner
         super().__init__(message)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import signal
 from collections.abc import Callable
 from typing import Any
@@ -18,11 +19,12 @@ from rich.markup import escape
 
 from zmpwalk.cli import commands
 from zmpwalk.cli.console import err_console
-from zmpwalk.cli.options import COMMAND_LINE, flag_of, given
+from zmpwalk.cli.options import COMMAND_LINE, flag_named, flag_of, given
 from zmpwalk.exceptions import (
     InvalidFootstepPlan,
     InvalidParameter,
     RobotDescriptionError,
+    UnstableDesign,
     ZmpwalkError,
 )
 from zmpwalk.footsteps import StepTiming
@@ -39,6 +41,11 @@ def message_of(err: ZmpwalkError) -> str:
     by_flag = ctx is not None and "robot_name" in ctx.params  # (--robot; a spec's key stays)
     if isinstance(err, RobotDescriptionError) and by_flag:  # (a description's own key follows)
         return "--robot: " + text.removeprefix("robot: ")
+    if isinstance(err, UnstableDesign) and ctx is not None:  # the settings it names: flags
+        for name in err.fields:
+            flag = flag_named(name, err.owner)
+            text = re.sub(rf"\b{re.escape(name)}\b", flag, text) if flag else text
+        return text
     if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
         return text  # (a sweep spec's key: spec_key, not a flag of the same name)
     plan = ctx.params.get("footsteps") if ctx is not None else None
@@ -55,7 +62,10 @@ def message_of(err: ZmpwalkError) -> str:
             "--qp-sampling-period: must divide the step timing into whole samples "
             f"({flag_of(err)}: {err.message})"
         )
-    return f"{flag_of(err)}: {err.message}"
+    message = err.message
+    if "sampling_period =" in message:  # the walking QP's sampling period: its flag
+        message = message.replace("sampling_period =", "--qp-sampling-period =")
+    return f"{flag_of(err)}: {message}"
 
 
 def _generator_flag(message: str) -> str | None:

@@ -58,7 +58,12 @@ def remember_flag(flag: str, field: str, owner: type | None = None) -> None:
 
 def flag_of(err: InvalidParameter) -> str:
     """The flag that sets the field an error names (the field itself if no flag does)."""
-    return _FLAGS.get((err.owner, err.field)) or _FLAGS.get((None, err.field)) or err.field
+    return flag_named(err.field, err.owner) or err.field
+
+
+def flag_named(field: str, owner: type | None = None) -> str | None:
+    """The flag that sets ``field`` (of ``owner``), if one does."""
+    return _FLAGS.get((owner, field)) or _FLAGS.get((None, field))
 
 
 def _value_type(f: dataclasses.Field[Any]) -> type:

@@ -180,11 +180,19 @@ class ZmpMpc(LinearZmpTracker):
         rho = self.solution.gains.spectral_radius
         if not rho < 1.0 - 1e-9:
             c = self.config
+            hint = (
+                "with the terminal cost a slow pole stays unstable at small r_w under the "
+                "log weights: increase r_w (3e-5 is stable at Np = Nc = Nl = 320)"
+                if c.terminal_cost
+                else "the CoM's divergent mode is invisible to a ZMP-only cost: increase r_w "
+                "(1e-3 is stable at Np = Nc = Nl = 320) and/or add the DARE terminal cost "
+                "(terminal_cost)"
+            )
             raise UnstableDesign(
                 f"mpc: closed-loop spectral radius {rho:.6f} >= 1 (Np={c.Np}, Nc={c.Nc}, "
-                f"Nl={c.Nl}, r_w={c.r_w:g}); the CoM's divergent mode is invisible to a "
-                "ZMP-only cost: increase r_w (1e-3 is stable at Np = Nc = Nl = 320) and/or add "
-                "the DARE terminal cost (terminal_cost)",
+                f"Nl={c.Nl}, r_w={c.r_w:g}, terminal_cost={c.terminal_cost}); {hint}",
                 rho,
+                fields=("Np", "Nc", "Nl", "r_w", "terminal_cost"),
+                owner=MpcConfig,
             )
         super().__init__(model, self.solution.gains)
