@@ -139,9 +139,9 @@ def test_a_wrong_sole_frame_names_the_sole_field(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("args", "words"),
     [
-        (["plan", "--standing", "1e6"], ("memory", "samples")),
-        (["stand", "--duration", "1e9"], ("1e+09 s", "memory")),
-        (["plan", "--steps", "100000"], ("memory",)),
+        (["plan", "--standing", "1e6"], ("error: --standing: a run of", "memory", "samples")),
+        (["stand", "--duration", "1e9"], ("error: --duration: a run of 1e+09 s", "memory")),
+        (["plan", "--steps", "100000"], ("error: --steps: a run of", "memory")),
     ],
 )
 def test_runs_that_would_not_fit_in_memory_are_refused(tmp_path, args, words) -> None:

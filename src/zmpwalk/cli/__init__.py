@@ -28,6 +28,7 @@ from zmpwalk.exceptions import (
     ZmpwalkError,
 )
 from zmpwalk.footsteps import StepTiming
+from zmpwalk.memory import MemoryLimit
 from zmpwalk.sweep.command import sweep as sweep_command
 
 __all__ = ["app", "main"]
@@ -48,6 +49,9 @@ def message_of(err: ZmpwalkError) -> str:
         return text
     if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
         return text  # (a sweep spec's key: spec_key, not a flag of the same name)
+    if isinstance(err, MemoryLimit) and err.field == "run":  # the options that size the run
+        sized = [f"--{d.replace('_', '-')}" for d in RUN_SIZE if given(d)]
+        return f"{' / '.join(sized) or 'run'}: {err.message}"
     plan = ctx.params.get("footsteps") if ctx is not None else None
     if plan is not None and isinstance(err, InvalidFootstepPlan) and err.owner is StepTiming:
         return f"{plan}: timing.{err.field}: {err.message}"
@@ -66,6 +70,10 @@ def message_of(err: ZmpwalkError) -> str:
     if "sampling_period =" in message:  # the walking QP's sampling period: its flag
         message = message.replace("sampling_period =", "--qp-sampling-period =")
     return f"{flag_of(err)}: {message}"
+
+
+RUN_SIZE = ("steps", "standing", "duration", "footsteps", "commands", "dt")
+"""the options that set how many samples a run has (named by a memory refusal)"""
 
 
 def _generator_flag(message: str) -> str | None:
