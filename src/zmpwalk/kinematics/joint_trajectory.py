@@ -202,8 +202,8 @@ class _LimitCheck:
                 "upper", self.robot.upper[7 + i])  # fmt: skip
             raise KinematicsError(
                 f"joint limits: {name!r} reaches {joints[i]:.4f} rad at t = {t:.3f} s, beyond "
-                f"its {kind} limit {bound:g} rad; shorten the steps, change --com-height or "
-                "the robot's nominal_posture"
+                f"its {kind} limit {bound:g} rad; shorten or lower the steps (--step-height), "
+                "change --com-height or the robot's nominal_posture"
             )
         for name, iq, sign in self.knees:
             if sign * q[iq] < -self.tolerance:
