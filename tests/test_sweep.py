@@ -244,8 +244,8 @@ BAD = [
     ),
     (
         {"vary": {"push_impulse": {"uniform": [0, 30]}}},
-        "push_time",
-        "give one per push: 1 push, 0 given",
+        "options.push_time",
+        "give one per push: 1 push, 0 given (the spec gives none: add it)",
     ),
     (
         {

@@ -445,7 +445,10 @@ def _build(
         key = spec_key(err, spec.run)
         place = where(key)
         named = "" if place == key or place.endswith(f".{key}") else f"{key}: "
-        raise SpecError(place, f"{prefix}{named}{err.message}") from None
+        message = f"{prefix}{named}{err.message}"
+        if place == key and key in parameters(spec.run):  # a key the spec leaves out
+            place, message = f"options.{key}", f"{message} (the spec gives none: add it)"
+        raise SpecError(place, message) from None
 
 
 def _where(spec: SweepSpec, key: str) -> str:
