@@ -172,8 +172,8 @@ class RecoveryConfig(Config):
     """
 
     stepping: bool = param(
-        True, "take recovery steps when the capture point leaves the support polygon "
-        "(off: the ankle strategy alone)",
+        True, "stand and online walk: take recovery steps when the capture point leaves the "
+        "support polygon (off: the ankle strategy alone)",
     )  # fmt: skip
     feedback_threshold: float = param(
         0.02, "capture-point error above which the walker replans from the estimate", "m",

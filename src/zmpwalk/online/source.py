@@ -42,7 +42,8 @@ class OnlineWalk(Config):
     qp: QpMpcConfig = field(default_factory=QpMpcConfig)
     timing: StepTiming = field(default_factory=StepTiming)
     stop: bool = param(
-        True, "after the command, stop: feet side by side, then rest (off: end mid-stride)"
+        True,
+        "online walk: after the command, stop: feet side by side, then rest (off: end mid-stride)",
     )
 
     @property
