@@ -44,6 +44,15 @@ def assert_refused(proc: subprocess.CompletedProcess[str], *words: str) -> None:
         assert word in errors[0], errors[0]
 
 
+@pytest.mark.parametrize("group", [[], ["robot"]], ids=["zmpwalk", "robot"])
+def test_a_group_called_bare_prints_its_usage_not_an_error(group) -> None:
+    """'zmpwalk' alone printed 'error: Usage: ...'."""
+    proc = zmpwalk(*group)
+    assert proc.returncode == 2 and "error:" not in proc.stderr
+    assert proc.stderr.startswith(f"Usage: zmpwalk {' '.join(group)}".rstrip() + " [OPTIONS]")
+    assert "Commands:" in proc.stderr
+
+
 def test_out_naming_a_file_is_refused(tmp_path) -> None:
     target = tmp_path / "a_file"
     target.write_text("mine")

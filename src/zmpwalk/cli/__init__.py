@@ -141,6 +141,9 @@ def main() -> None:
     except click.exceptions.Abort:
         err_console.print("aborted: no result written")
         raise SystemExit(_EXIT["aborted"]) from None
+    except click.exceptions.NoArgsIsHelpError as err:  # a group called bare: its help
+        click.echo(err.format_message(), err=True)
+        raise SystemExit(2) from None
     except click.UsageError as err:
         err_console.print(f"[bold red]error:[/] {escape(err.format_message())}")
         raise SystemExit(2) from None
