@@ -365,30 +365,30 @@ def _check_run_dir(run_dir: Path, needs_sim: bool = True) -> None:
     from zmpwalk.exceptions import InvalidParameter
 
     if not run_dir.is_dir():
-        raise InvalidParameter("run_dir", f"{run_dir} is not a folder")
+        raise InvalidParameter("RUN_DIR", f"{run_dir} is not a folder")
     if (run_dir / "sweep.json").is_file():
         raise InvalidParameter(
-            "run_dir", f"{run_dir} is a sweep's folder (results.csv): give one run's --out folder"
+            "RUN_DIR", f"{run_dir} is a sweep's folder (results.csv): give one run's --out folder"
         )
     for name in ("summary.json", "trajectory.csv"):
         if not (run_dir / name).is_file():
-            raise InvalidParameter("run_dir", f"{run_dir} holds no {name} of a zmpwalk run")
+            raise InvalidParameter("RUN_DIR", f"{run_dir} holds no {name} of a zmpwalk run")
     try:
         summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
     except (ValueError, OSError) as err:
         raise InvalidParameter(
-            "run_dir", f"{run_dir}/summary.json is not readable JSON ({err})"
+            "RUN_DIR", f"{run_dir}/summary.json is not readable JSON ({err})"
         ) from None
     if not isinstance(summary, dict):
-        raise InvalidParameter("run_dir", f"{run_dir}/summary.json does not hold a run's summary")
+        raise InvalidParameter("RUN_DIR", f"{run_dir}/summary.json does not hold a run's summary")
     missing = _summary_gap(summary)
     if missing:
         raise InvalidParameter(
-            "run_dir", f"{run_dir}/summary.json: no {missing!r} entry (not a whole zmpwalk summary)"
+            "RUN_DIR", f"{run_dir}/summary.json: no {missing!r} entry (not a whole zmpwalk summary)"
         )
     if needs_sim and "simulation" in summary and not (run_dir / "sim.csv").is_file():
         raise InvalidParameter(
-            "run_dir",
+            "RUN_DIR",
             f"{run_dir} holds no sim.csv, the log of the simulation its summary.json records",
         )
 
