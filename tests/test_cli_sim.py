@@ -366,7 +366,7 @@ def _documented_columns(name: str) -> list[str]:
 
 
 def test_every_csv_has_the_columns_its_units_and_docs_list_in_order(tmp_path) -> None:
-    """A pushed online walk writes all five CSVs; summary.json's units and
+    """A pushed online walk writes all six CSVs; summary.json's units and
     docs/results.md list each one's columns in the file's order (columns are read by
     position too)."""
     out = tmp_path / "walk"
@@ -375,10 +375,12 @@ def test_every_csv_has_the_columns_its_units_and_docs_list_in_order(tmp_path) ->
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
     units = json.loads((out / "summary.json").read_text())["units"]
-    for name in ("trajectory.csv", "joints.csv", "sim.csv", "footsteps.csv", "landings.csv"):
+    files = ("trajectory.csv", "joints.csv", "sim.csv", "sim_joints.csv", "footsteps.csv",
+             "landings.csv")  # fmt: skip
+    for name in files:
         header = (out / name).read_text().splitlines()[0].split(",")
         listed, documented = list(units[name]), _documented_columns(name)
-        if name == "joints.csv":  # base pose, then one column per joint
+        if name in ("joints.csv", "sim_joints.csv"):  # base pose, then one column per joint
             assert documented[-1] == "<joint name>" and len(header) > len(documented)
             documented = documented[:-1]
             header = header[: len(documented)]

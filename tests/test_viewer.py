@@ -27,10 +27,10 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return recorded_walk(tmp_path_factory)
 
 
-def test_viewer_serves_and_poses_the_robot_as_joints_csv(run_dir: Path) -> None:
+def test_viewer_serves_and_poses_the_robot_as_sim_joints_csv(run_dir: Path) -> None:
     from zmpwalk.viewer import serve_replay
 
-    header, joints = _rows(run_dir / "joints.csv")
+    header, joints = _rows(run_dir / "sim_joints.csv")  # a simulated run: the robot as MuJoCo's
     sim_header, sim = _rows(run_dir / "sim.csv")
     viewer = serve_replay(run_dir, port=0, open_browser=False)
     try:
@@ -86,3 +86,71 @@ def test_replay_without_simulation_or_robot(tmp_path: Path, run_dir: Path) -> No
         np.testing.assert_allclose(viewer.scene._com.position, frame.com, atol=1e-9)
     finally:
         viewer.close()
+
+
+@pytest.fixture(scope="module")
+def pushed_stand(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A stand pushed 25 N s forward at 1 s: it steps (the plan stands still)."""
+    from click.testing import CliRunner
+
+    from zmpwalk.cli import app
+
+    out = tmp_path_factory.mktemp("pushed") / "stand"
+    args = ["stand", "--duration", "3", "--push-time", "1", "--push-impulse", "25",
+            "--push-direction", "x", "--no-video", "--no-report", "--out", str(out)]  # fmt: skip
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_sim_joints_csv_is_the_simulated_robot(pushed_stand: Path) -> None:
+    """Pinocchio's forward kinematics of sim_joints.csv puts the soles where MuJoCo's
+    sites were (sim.csv), a recovery step away from where the plan keeps them."""
+    import pinocchio as pin
+
+    from zmpwalk.robots import load_robot
+
+    robot = load_robot("bundled")
+    header, rows = _rows(pushed_stand / "sim_joints.csv")
+    sim_header, sim = _rows(pushed_stand / "sim.csv")
+    np.testing.assert_array_equal(rows[:, 0], sim[:, 0])
+    m, d = robot.model, robot.model.createData()
+    col = {n: j for j, n in enumerate(sim_header)}
+    worst = 0.0
+    for k in range(0, rows.shape[0], 25):
+        q = np.array(robot.q_nominal, dtype=float)
+        q[:7] = rows[k, 1:8]
+        for j, name in enumerate(header[8:]):
+            q[m.joints[m.getJointId(name)].idx_q] = rows[k, 8 + j]
+        pin.framesForwardKinematics(m, d, q)
+        for side in ("left", "right"):
+            p = d.oMf[robot.sole_frame_ids[side]].translation
+            mujoco_xy = sim[k, [col[f"sole_{side}_x"], col[f"sole_{side}_y"]]]
+            worst = max(worst, float(np.linalg.norm(p[:2] - mujoco_xy)))
+    assert worst < 2e-3
+    _, plan = _rows(pushed_stand / "joints.csv")
+    assert np.max(np.abs(rows[-1, 1:3] - plan[-1, 1:3])) > 0.05  # the base stepped away
+
+
+def test_the_replay_shows_the_simulated_robot_and_soles(pushed_stand: Path, tmp_path) -> None:
+    from zmpwalk.viewer import RecordedRun
+
+    header, rows = _rows(pushed_stand / "sim_joints.csv")
+    sim_header, sim = _rows(pushed_stand / "sim.csv")
+    col = {n: j for j, n in enumerate(sim_header)}
+    run = RecordedRun(pushed_stand)
+    k = rows.shape[0] - 1
+    frame = run.frame_at(rows[k, 0])
+    np.testing.assert_allclose(frame.q[:7], rows[k, 1:8], atol=1e-9)
+    for side in ("left", "right"):
+        np.testing.assert_allclose(
+            frame.feet[side][[0, 1, 3]],
+            sim[k, [col[f"sole_{side}_x"], col[f"sole_{side}_y"], col[f"sole_{side}_yaw"]]],
+            atol=1e-9,
+        )
+    # a folder without sim_joints.csv (written before it) replays the plan's robot
+    for name in ("trajectory.csv", "joints.csv", "sim.csv", "summary.json"):
+        (tmp_path / name).write_bytes((pushed_stand / name).read_bytes())
+    _, plan = _rows(pushed_stand / "joints.csv")
+    old = RecordedRun(tmp_path).frame_at(rows[k, 0])
+    np.testing.assert_allclose(old.q[:7], plan[-1, 1:8], atol=1e-9)

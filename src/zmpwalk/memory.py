@@ -3,7 +3,7 @@
 A pattern, its joints and its simulation log are arrays with one row per
 sample; their size is known from the plan before anything is computed. The
 per-sample costs below are peak resident bytes measured on the bundled robot
-(``bench/bench_memory.py``, 2026-12-16) with a margin (22 to 100 %); the limit is the memory available
+(``bench/bench_memory.py``, 2026-12-16 and 2026-12-21) with a margin (22 to 100 %); the limit is the memory available
 now (``/proc/meminfo`` MemAvailable) or ``ZMPWALK_MEMORY_LIMIT`` (bytes, or with
 a K/M/G suffix).
 """
@@ -19,8 +19,9 @@ PATTERN_BYTES = 500
 """peak bytes per sample of a pattern (gait, tracker, result arrays); measured 354"""
 JOINTS_BYTES_PER_DOF = 40
 """peak bytes per sample and degree of freedom of the joint trajectory; measured ~20"""
-SIMULATION_BYTES = 3_500
-"""peak bytes per controller tick of the closed loop (targets, log); measured 2,862"""
+SIMULATION_BYTES = 8_000
+"""peak bytes per controller tick of the closed loop (targets, log with the simulated
+joint angles); measured 6,541 (2026-12-21)"""
 
 
 class MemoryLimit(InvalidParameter, MemoryError):

@@ -215,6 +215,7 @@ def _simulate(
     """Run the closed loop, then write and publish every result file."""
     from zmpwalk.pipeline import simulate_run
     from zmpwalk.results.files import write_json
+    from zmpwalk.results.joint_files import write_sim_joints_csv
     from zmpwalk.results.sim_files import write_live_landings_csv, write_sim_csv
     from zmpwalk.results.summary import run_summary
 
@@ -223,6 +224,7 @@ def _simulate(
         summary = run_summary(run, robot, command)
         _write_pattern_files(results, run.planned)
         write_sim_csv(results.path("sim.csv"), run.log)
+        write_sim_joints_csv(results.path("sim_joints.csv"), run.log, robot.joint_names)
         if run.recovery is not None:  # (a live run: the walker's landings, as set down)
             write_live_landings_csv(results.path("landings.csv"), run.recovery, run.log)
         video, note = _video(run, results, progress, video_format)

@@ -20,7 +20,8 @@ from types import TracebackType
 from zmpwalk.exceptions import InvalidParameter
 
 RESULT_FILES = (
-    "trajectory.csv", "joints.csv", "sim.csv", "footsteps.csv", "landings.csv", "summary.json",
+    "trajectory.csv", "joints.csv", "sim.csv", "sim_joints.csv", "footsteps.csv", "landings.csv",
+    "summary.json",
     "plan.png", "walk.png", "stand.png", "walk.gif", "walk.mp4", "report.html",
 )  # fmt: skip
 """every file name a zmpwalk run writes"""

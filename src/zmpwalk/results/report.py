@@ -10,7 +10,8 @@ so the file opens from disk in any browser.
 
 Data travel as base64 float32 arrays. The 3D replay shows the robot's link
 shapes (:mod:`zmpwalk.viewer.geometry`) at poses computed here by pinocchio's
-forward kinematics from joints.csv, subsampled to ``fps`` frames per second.
+forward kinematics from sim_joints.csv (the simulated robot; joints.csv, the plan's,
+without a simulation), subsampled to ``fps`` frames per second.
 """
 
 from __future__ import annotations

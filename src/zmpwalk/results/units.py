@@ -40,6 +40,12 @@ COLUMNS: dict[str, dict[str, str]] = {
         **{f"base_q{a}": "1: base orientation, unit quaternion" for a in (*_XYZ, "w")},
         "<joint name>": "rad: one column per URDF joint",
     },
+    "sim_joints.csv": {
+        "t": "s: time",
+        **{f"base_{a}": "m: base (root link) position (MuJoCo)" for a in _XYZ},
+        **{f"base_q{a}": "1: base orientation, unit quaternion" for a in (*_XYZ, "w")},
+        "<joint name>": "rad: one column per URDF joint (MuJoCo)",
+    },
     "sim.csv": {
         "t": "s: time",
         **{f"base_{a}": "m: base position (MuJoCo)" for a in _XYZ},

@@ -253,7 +253,7 @@ END_TILT = 0.5
 _RECORDED = (
     "base_position", "base_quaternion", "com_true", "com_estimate", "zmp_measured",
     "cop_contact", "normal_force", "foot_tilt", "com_ref", "zmp_ref", "com_vel_true",
-    "com_vel_estimate",
+    "com_vel_estimate", "joints",
 )  # fmt: skip
 
 

@@ -109,6 +109,8 @@ class SimulationLog:
     falling_at_end: bool = False
     """the run ended with the base tilted past ``closed_loop.END_TILT``, not yet down: a
     fall under way, counted in ``fell`` (``fall_time`` the run's last tick)"""
+    joints: np.ndarray | None = None
+    """MuJoCo's joint angles [rad], (K, n) in the order of ``RobotModel.joint_names``"""
 
     @property
     def final_tilt(self) -> float:

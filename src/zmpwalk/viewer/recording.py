@@ -1,9 +1,11 @@
 """A recorded run directory as a sequence of scene frames.
 
 ``RecordedRun`` reads what ``zmpwalk plan`` / ``walk`` / ``stand`` wrote
-(trajectory.csv, joints.csv, sim.csv, summary.json) and answers
+(trajectory.csv, joints.csv, sim.csv, sim_joints.csv, summary.json) and answers
 :meth:`RecordedRun.frame_at` with a :class:`SceneFrame`: everything a drawing
-of the instant ``t`` needs, in world coordinates and SI units. A live loop can
+of the instant ``t`` needs, in world coordinates and SI units. A simulated run
+shows the robot and its soles as MuJoCo moved them (sim_joints.csv, sim.csv); a plan,
+or a folder written before sim_joints.csv, shows the planned robot. A live loop can
 build the same :class:`SceneFrame` from its own state and feed a scene with it.
 
 The files are data: CSV is parsed as numbers and text, summary.json as JSON.
@@ -169,6 +171,11 @@ class RecordedRun:
         self.traj = read_columns(traj_path)
         self.phase = _text_column(traj_path, "phase")
         joints_path, sim_path = self.dir / "joints.csv", self.dir / "sim.csv"
+        sim_joints_path = self.dir / "sim_joints.csv"
+        if sim_joints_path.is_file() and sim_path.is_file():  # the robot as simulated
+            joints_path = sim_joints_path
+        self.simulated_pose = joints_path == sim_joints_path
+        """the robot and its soles are MuJoCo's (sim_joints.csv, sim.csv), not the plan's"""
         self.joints = read_columns(joints_path) if joints_path.is_file() else None
         self.sim = read_columns(sim_path) if sim_path.is_file() else None
         self.robot = (
@@ -191,7 +198,7 @@ class RecordedRun:
         return self.sim is not None
 
     def _configurations(self) -> np.ndarray:
-        """joints.csv as pinocchio configurations, shape (N, nq)."""
+        """joints.csv (sim_joints.csv) as pinocchio configurations, shape (N, nq)."""
         assert self.joints is not None and self.robot is not None
         m = self.robot.model
         n = self.joints["t"].size
@@ -254,6 +261,13 @@ class RecordedRun:
                     )
                 ]
             )
+            if self.simulated_pose:  # MuJoCo's soles, on the ground (where forces act)
+                feet = {
+                    s: np.array([sm[f"sole_{s}_x"][i], sm[f"sole_{s}_y"][i], 0.0,
+                                 sm[f"sole_{s}_yaw"][i]])
+                    for s in SIDES
+                }  # fmt: skip
+                frame.feet = feet
             m = float(sm["zmp_margin"][i])
             frame.margin = m if math.isfinite(m) else None
             loaded = tuple(s for s in SIDES if frame.forces[s] > CONTACT_FORCE)
