@@ -135,7 +135,7 @@ def test_sim_joints_csv_is_the_simulated_robot(pushed_stand: Path) -> None:
 def test_the_replay_shows_the_simulated_robot_and_soles(pushed_stand: Path, tmp_path) -> None:
     from zmpwalk.viewer import RecordedRun
 
-    header, rows = _rows(pushed_stand / "sim_joints.csv")
+    _, rows = _rows(pushed_stand / "sim_joints.csv")
     sim_header, sim = _rows(pushed_stand / "sim.csv")
     col = {n: j for j, n in enumerate(sim_header)}
     run = RecordedRun(pushed_stand)
