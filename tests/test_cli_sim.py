@@ -115,10 +115,11 @@ def test_stand_with_push_and_dance(tmp_path) -> None:
 def test_a_stand_runs_as_long_as_its_plan_with_or_without_steps(tmp_path, stepping) -> None:
     """A stand of --duration D is a plan of D + one double support (0.1 s); with recovery
     steps (the live walker) and without, the simulation covers the plan's whole length,
-    so a push the up-front check accepts in its last 0.1 s is applied, not refused
-    after the run."""
+    so a push the up-front check accepts in its last 0.1 s (0.05 s long, ending with the
+    run) is applied, not refused after the run."""
     out = tmp_path / "stand"
     args = ["stand", "--duration", "0.5", "--push-time", "0.55", "--push-impulse", "2"]
+    args += ["--push-duration", "0.05"]
     args += ["--push-direction", "x", stepping, "--no-video", "--no-report", "--out", str(out)]
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output

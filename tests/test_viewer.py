@@ -105,7 +105,9 @@ def pushed_stand(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_sim_joints_csv_is_the_simulated_robot(pushed_stand: Path) -> None:
     """Pinocchio's forward kinematics of sim_joints.csv puts the soles where MuJoCo's
-    sites were (sim.csv), a recovery step away from where the plan keeps them."""
+    sites were (sim.csv), a recovery step away from where the plan keeps them. The two
+    agree to 1e-5 m at rest; a moving sole differs by its travel over one 1 ms physics
+    step (sim.csv's sites are computed before MuJoCo's last step integrates the joints)."""
     import pinocchio as pin
 
     from zmpwalk.robots import load_robot
@@ -116,8 +118,8 @@ def test_sim_joints_csv_is_the_simulated_robot(pushed_stand: Path) -> None:
     np.testing.assert_array_equal(rows[:, 0], sim[:, 0])
     m, d = robot.model, robot.model.createData()
     col = {n: j for j, n in enumerate(sim_header)}
-    worst = 0.0
-    for k in range(0, rows.shape[0], 25):
+    errors = []
+    for k in range(rows.shape[0]):
         q = np.array(robot.q_nominal, dtype=float)
         q[:7] = rows[k, 1:8]
         for j, name in enumerate(header[8:]):
@@ -126,8 +128,8 @@ def test_sim_joints_csv_is_the_simulated_robot(pushed_stand: Path) -> None:
         for side in ("left", "right"):
             p = d.oMf[robot.sole_frame_ids[side]].translation
             mujoco_xy = sim[k, [col[f"sole_{side}_x"], col[f"sole_{side}_y"]]]
-            worst = max(worst, float(np.linalg.norm(p[:2] - mujoco_xy)))
-    assert worst < 2e-3
+            errors.append(float(np.linalg.norm(p[:2] - mujoco_xy)))
+    assert np.median(errors) < 1e-5 and max(errors) < 2e-3
     _, plan = _rows(pushed_stand / "joints.csv")
     assert np.max(np.abs(rows[-1, 1:3] - plan[-1, 1:3])) > 0.05  # the base stepped away
 
@@ -148,9 +150,15 @@ def test_the_replay_shows_the_simulated_robot_and_soles(pushed_stand: Path, tmp_
             sim[k, [col[f"sole_{side}_x"], col[f"sole_{side}_y"], col[f"sole_{side}_yaw"]]],
             atol=1e-9,
         )
-    # a folder without sim_joints.csv (written before it) replays the plan's robot
+    # a folder without sim_joints.csv (written before it) replays the plan's robot, and
+    # so does one whose sim_joints.csv records other ticks than its sim.csv
     for name in ("trajectory.csv", "joints.csv", "sim.csv", "summary.json"):
         (tmp_path / name).write_bytes((pushed_stand / name).read_bytes())
     _, plan = _rows(pushed_stand / "joints.csv")
-    old = RecordedRun(tmp_path).frame_at(rows[k, 0])
-    np.testing.assert_allclose(old.q[:7], plan[-1, 1:8], atol=1e-9)
+    stale = (pushed_stand / "sim_joints.csv").read_text().splitlines()[:-10]
+    for sim_joints in (None, "\n".join(stale) + "\n"):
+        if sim_joints is not None:
+            (tmp_path / "sim_joints.csv").write_text(sim_joints)
+        old = RecordedRun(tmp_path)
+        assert not old.simulated_pose
+        np.testing.assert_allclose(old.frame_at(rows[k, 0]).q[:7], plan[-1, 1:8], atol=1e-9)

@@ -50,7 +50,7 @@ def message_of(err: ZmpwalkError) -> str:
     if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
         return text  # (a sweep spec's key: spec_key, not a flag of the same name)
     if isinstance(err, MemoryLimit) and err.field == "run":  # the options that size the run
-        sized = [f"--{d.replace('_', '-')}" for d in RUN_SIZE if given(d)]
+        sized = [COMMAND_LINE.write(d) for d in RUN_SIZE if given(d)]
         return f"{' / '.join(sized) or 'run'}: {err.message}"
     plan = ctx.params.get("footsteps") if ctx is not None else None
     if plan is not None and isinstance(err, InvalidFootstepPlan) and err.owner is StepTiming:
@@ -72,7 +72,10 @@ def message_of(err: ZmpwalkError) -> str:
     return f"{flag_of(err)}: {message}"
 
 
-RUN_SIZE = ("steps", "standing", "duration", "footsteps", "commands", "dt")
+RUN_SIZE = (
+    "steps", "single_support", "double_support", "standing", "duration", "footsteps",
+    "commands", "dt",
+)  # fmt: skip
 """the options that set how many samples a run has (named by a memory refusal)"""
 
 

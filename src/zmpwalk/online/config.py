@@ -16,7 +16,7 @@ BACKEND_PACKAGES = {"daqp": "daqp", "quadprog": "quadprog", "proxqp": "proxsuite
 """the PyPI package of each backend (zmpwalk[bench] installs them all)"""
 
 
-def check_backend(backend: str) -> None:
+def check_backend(backend: str, owner: type) -> None:
     """Refuse a backend qpsolvers cannot find installed (daqp is a dependency)."""
     import qpsolvers
 
@@ -25,6 +25,7 @@ def check_backend(backend: str) -> None:
             "backend",
             f"{backend!r} is not installed: pip install {BACKEND_PACKAGES[backend]} "
             "(or zmpwalk[bench]), or use daqp",
+            owner=owner,
         )
 
 
@@ -109,7 +110,7 @@ class QpMpcConfig(Config):
 
     def check(self) -> None:
         _check_period_multiple("sampling_period", self.sampling_period, "dt", self.dt)
-        check_backend(self.backend)
+        check_backend(self.backend, type(self))
 
     @property
     def ticks_per_sample(self) -> int:
@@ -138,7 +139,7 @@ class FixedPlanConfig(Config):
     zmp_margin: float = param(1e-3, "ZMP safety margin inside the sole edges", "m", ge=0.0)
 
     def check(self) -> None:
-        check_backend(self.backend)
+        check_backend(self.backend, type(self))
 
 
 @dataclass(frozen=True)

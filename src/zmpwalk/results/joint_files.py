@@ -24,6 +24,6 @@ def write_joints_csv(path: Path, trajectory: JointTrajectory) -> None:
 def write_sim_joints_csv(path: Path, log: SimulationLog, joint_names: tuple[str, ...]) -> None:
     """The simulated robot, one row per tick: MuJoCo's base pose in world, then its
     joint angles [rad] by name (the columns of joints.csv)."""
-    assert log.joints is not None
+    assert log.joints is not None and log.joints.shape[1] == len(joint_names)
     data = np.column_stack([log.t, log.base_position, log.base_quaternion, log.joints])
     write_csv(path, BASE_COLUMNS + tuple(joint_names), data)

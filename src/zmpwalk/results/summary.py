@@ -230,7 +230,7 @@ class RunSummary:
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = to_json_dict(self)
-        files = ("trajectory.csv", "joints.csv", "sim.csv", "sim_joints.csv", "summary.json")
+        files = ("trajectory.csv", "joints.csv", "sim.csv", "summary.json", "sim_joints.csv")
         live = ("landings.csv",) if self.recovery is not None else ()
         out["units"] = units_block(files + (("footsteps.csv",) if self.online else ()) + live)
         return out

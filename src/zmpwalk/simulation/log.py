@@ -47,10 +47,11 @@ def check_pushes(pushes: tuple[Push, ...], run_duration: float) -> None:
                 owner=Push,
             )
         if p.time + p.duration > run_duration + 1e-9:
+            longest = math.floor((run_duration - p.time) * 1e3 + 1e-6) / 1e3  # (rounded down)
             raise InvalidParameter(
                 "duration",
                 f"a push from {p.time:g} s over {p.duration:g} s ends past the end of the run "
-                f"({run_duration:.2f} s): at most {run_duration - p.time:.3g} s",
+                f"({run_duration:.2f} s): at most {longest:g} s",
                 owner=Push,
             )
 

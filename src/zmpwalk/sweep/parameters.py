@@ -191,6 +191,11 @@ def _option_defaults(run: str) -> tuple[tuple[str, Any], ...]:
     return tuple((o.dest, _default(o)) for o in OPTIONS[run])
 
 
+def option_default(run: str, name: str) -> Any:
+    """The command line's default of ``run``'s option ``name`` (``()``: a per-push list)."""
+    return _defaults(run).get(name)
+
+
 def _defaults(run: str) -> dict[str, Any]:
     """The command line's defaults of ``run``'s options, by destination name."""
     return dict(_option_defaults(run))

@@ -90,7 +90,6 @@ def sweep_summary(spec: SweepSpec, rows: list[dict[str, Any]]) -> dict[str, Any]
         "finished": len(rows),
         "errors": len(rows) - len(ok),
         "falls": overall["falls"],
-        "falling_at_end": sum(bool(r.get("falling_at_end")) for r in ok),
         "fall_rate": overall["fall_rate"],
         "fall_rate_ci95": overall["fall_rate_ci95"],
         "of_runs_that_did_not_fall": {
@@ -115,6 +114,7 @@ def sweep_summary(spec: SweepSpec, rows: list[dict[str, Any]]) -> dict[str, Any]
             }
             for name, dist in spec.vary.items()
         },
+        "falling_at_end": sum(bool(r.get("falling_at_end")) for r in ok),
     }
 
 

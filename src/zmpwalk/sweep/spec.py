@@ -41,6 +41,7 @@ from zmpwalk.sweep.parameters import (
     RUNS,
     Parameter,
     build_run,
+    option_default,
     parameters,
     spec_key,
 )
@@ -447,7 +448,9 @@ def _build(
         named = "" if place == key or place.endswith(f".{key}") else f"{key}: "
         message = f"{prefix}{named}{err.message}"
         if place == key and key in parameters(spec.run):  # a key the spec leaves out
-            place, message = f"options.{key}", f"{message} (the spec gives none: add it)"
+            place = f"options.{key}"
+            if option_default(spec.run, key) == ():  # (a list the runs need, none given)
+                message += " (the spec gives none: add it)"
         raise SpecError(place, message) from None
 
 

@@ -190,7 +190,7 @@ class ZmpMpc(LinearZmpTracker):
             )
             raise UnstableDesign(
                 f"mpc: closed-loop spectral radius {rho:.6f} >= 1 (Np={c.Np}, Nc={c.Nc}, "
-                f"Nl={c.Nl}, r_w={c.r_w:g}, terminal_cost={c.terminal_cost}); {hint}",
+                f"Nl={c.Nl}, r_w={c.r_w:g}); {hint}",
                 rho,
                 fields=("Np", "Nc", "Nl", "r_w", "terminal_cost"),
                 owner=MpcConfig,

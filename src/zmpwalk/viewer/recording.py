@@ -77,7 +77,8 @@ class SceneFrame:
     com_ref: np.ndarray | None = None  # (3,) planned CoM
     zmp_ref: np.ndarray | None = None  # (2,)
     zmp: np.ndarray | None = None  # (2,) measured ZMP (ankle F/T sensors)
-    feet: dict[str, np.ndarray] = field(default_factory=dict)  # side -> (x, y, z, yaw) planned
+    # side -> (x, y, z, yaw): MuJoCo's sole on the ground (z 0) when simulated, else planned
+    feet: dict[str, np.ndarray] = field(default_factory=dict)
     support: np.ndarray | None = None  # (m, 2) CCW support polygon of the moment
     contact: tuple[str, ...] = ()  # sides in contact (loaded, else planned phase)
     forces: dict[str, float] = field(default_factory=dict)  # side -> normal force [N]
@@ -156,6 +157,16 @@ def _load_robot(summary: dict[str, Any]) -> Any:
         return None
 
 
+def _simulated_joints(path: Path, sim: dict[str, np.ndarray] | None) -> Any:
+    """sim_joints.csv's columns when it records the run of sim.csv (the same ticks), else
+    None (no simulation, or a file a later run without it left beside a new sim.csv)."""
+    if sim is None or not path.is_file():
+        return None
+    table = read_columns(path)
+    same = table["t"].shape == sim["t"].shape and np.array_equal(table["t"], sim["t"])
+    return table if same else None
+
+
 class RecordedRun:
     """A run directory, read once; :meth:`frame_at` gives the scene at any time."""
 
@@ -171,13 +182,13 @@ class RecordedRun:
         self.traj = read_columns(traj_path)
         self.phase = _text_column(traj_path, "phase")
         joints_path, sim_path = self.dir / "joints.csv", self.dir / "sim.csv"
-        sim_joints_path = self.dir / "sim_joints.csv"
-        if sim_joints_path.is_file() and sim_path.is_file():  # the robot as simulated
-            joints_path = sim_joints_path
-        self.simulated_pose = joints_path == sim_joints_path
-        """the robot and its soles are MuJoCo's (sim_joints.csv, sim.csv), not the plan's"""
-        self.joints = read_columns(joints_path) if joints_path.is_file() else None
         self.sim = read_columns(sim_path) if sim_path.is_file() else None
+        self.joints = read_columns(joints_path) if joints_path.is_file() else None
+        simulated = _simulated_joints(self.dir / "sim_joints.csv", self.sim)
+        self.simulated_pose = simulated is not None
+        """the robot and its soles are MuJoCo's (sim_joints.csv, sim.csv), not the plan's"""
+        if simulated is not None:
+            self.joints = simulated
         self.robot = (
             robot if robot is not None else (_load_robot(self.summary) if self.joints else None)
         )
