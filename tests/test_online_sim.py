@@ -184,10 +184,11 @@ def test_a_command_schedule_that_ends_at_rest_adds_no_stop() -> None:
 
 
 def test_commands_too_short_to_measure_say_so(tmp_path) -> None:
-    """examples/commands.csv holds each command 1.5-3 s: none lasts its two settling
-    steps and a stride (3.2 s at the default timing), so no tracking figure is
-    measured, and the console says why instead of printing nothing."""
-    commands = Path(__file__).resolve().parents[1] / "examples" / "commands.csv"
+    """Commands held 1.5-3 s: none lasts its two settling steps and a stride (3.2 s at
+    the default timing), so no tracking figure is measured, and the console says why
+    instead of printing nothing."""
+    commands = tmp_path / "short.csv"
+    commands.write_text("t,vx,vy,wz\n0,0.3,0,0\n3,0,0,0\n4.5,-0.2,0,0\n7,0,0,0.3\n9.5,0,0.1,0\n")
     out = tmp_path / "plan"
     result = CliRunner().invoke(
         app, ["plan", "--commands", str(commands), "--duration", "12", "--out", str(out)]
@@ -195,3 +196,25 @@ def test_commands_too_short_to_measure_say_so(tmp_path) -> None:
     assert result.exit_code == 0, result.output
     assert json.loads((out / "summary.json").read_text())["online"]["velocity"] == []
     assert "no command held for its settling steps and a whole stride" in result.output
+
+
+def test_the_example_schedule_is_tracked(tmp_path) -> None:
+    """examples/commands.csv (the README's) holds each command 4 s: the three after the
+    start are measured (from their own t on), each within 5 % of its command in the plan."""
+    import csv
+
+    commands = Path(__file__).resolve().parents[1] / "examples" / "commands.csv"
+    with open(commands, newline="") as fh:
+        rows = [[float(v) for v in r] for r in list(csv.reader(fh))[1:]]
+    out = tmp_path / "plan"
+    args = ["plan", "--commands", str(commands), "--duration", "16", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    measured = json.loads((out / "summary.json").read_text())["online"]["velocity"]
+    assert len(measured) == 3
+    for m, row in zip(measured, rows[1:], strict=True):
+        commanded = [m["commanded"][k] for k in ("vx", "vy", "wz")]
+        achieved = np.array([m["achieved"][k] for k in ("vx", "vy", "wz")])
+        np.testing.assert_allclose(commanded, row[1:], atol=1e-12)
+        assert m["t_start"] >= row[0]
+        assert np.abs(achieved - row[1:]).max() <= 0.05 * max(abs(v) for v in row[1:]), m
