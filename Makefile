@@ -20,7 +20,7 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 
 demo: $(VENV)/.installed
 	$(BIN)/zmpwalk walk --robot bundled --steps 10 --step-length 0.2 --out out/demo
-	@echo "Results in out/demo: trajectory.csv joints.csv sim.csv summary.json walk.png report.html (walk.mp4 with offscreen OpenGL)"
+	@echo "Results in out/demo: trajectory.csv joints.csv sim.csv sim_joints.csv summary.json walk.png report.html (walk.mp4 with offscreen OpenGL)"
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests bench tools
