@@ -252,11 +252,17 @@ def test_the_stand_margin_follows_the_sole_and_stays_reachable(length) -> None:
     with pytest.raises(InvalidParameter) as info:
         OnlineWalker(sole=sole, recovery=RecoveryConfig(stand_margin=deepest))
     assert info.value.field == "recovery.stand_margin" and "never stand" in str(info.value)
-    # derived from soles shorter than 2 capture_margin / stand_depth (0.111 m), it would
-    # start a standing recovery at once: no stand
+    # derived no deeper than a capture_margin of 0.05 m (soles shorter than 2 * 0.05 /
+    # stand_depth = 0.111 m), it would start a standing recovery at once: no stand
     for short, stands in ((0.110, False), (0.112, True)):
-        w_short = OnlineWalker(sole=SoleShape(short, 0.12), recovery=RecoveryConfig())
+        fixed = RecoveryConfig(capture_margin=0.05)
+        w_short = OnlineWalker(sole=SoleShape(short, 0.12), recovery=fixed)
         assert math.isfinite(w_short.stand_margin) is stands, short
+    with pytest.raises(InvalidParameter) as info:  # explicit: refused
+        OnlineWalker(sole=SoleShape(0.08, 0.05), recovery=RecoveryConfig(stand_margin=0.02))
+    assert info.value.field == "recovery.stand_margin" and "capture_margin = 0.02" in str(
+        info.value
+    )
     off = RecoveryConfig(stand_after_capture=False, stand_margin=deepest)
     assert OnlineWalker(sole=sole, recovery=off).stand_margin == math.inf
 
@@ -304,6 +310,35 @@ def test_landings_table(walks, tmp_path) -> None:
     np.testing.assert_allclose(np.diff(t_land), 0.8, atol=1e-9)  # one step period apart
     sides = [ln.side for ln in r.landings]
     assert all(a != b for a, b in itertools.pairwise(sides))
+
+
+@pytest.mark.parametrize(("length", "width"), [(0.22, 0.12), (0.20, 0.12), (0.08, 0.05)])
+def test_the_standing_trigger_keeps_a_robot_at_rest_still(length, width) -> None:
+    """The standing trigger's margin is 0.05 m, at most half the depth of two soles side
+    by side (a scipy hull's, at their midpoint): a robot with 8 cm soles, 4 cm deep
+    there, stood inside a fixed 0.05 m and stepped at rest. At rest it takes no step;
+    0.06 m/s of CoM velocity more than the margin allows makes it step; a margin as
+    deep as the soles is refused."""
+    from zmpwalk.footsteps.footstep import SoleShape
+    from zmpwalk.online.config import RecoveryConfig
+
+    sole = SoleShape(length, width)
+    w = 0.5 * QpMpcConfig().step_width
+    corners = np.vstack([sole_corners(np.array([0.0, y, 0.0]), length, width) for y in (w, -w)])
+    depth = margin_inside(np.zeros(2), corners)
+    walker = OnlineWalker(sole=sole, recovery=RecoveryConfig())
+    assert walker.capture_margin == pytest.approx(min(0.05, 0.5 * depth))
+    for push in (0.0, walker.omega * (depth - walker.capture_margin) + 0.06):
+        walker = OnlineWalker(sole=sole, recovery=RecoveryConfig())
+        for k in range(int(2.0 / 0.005)):
+            st = walker.state
+            kick = np.array([push, 0.0]) if k == 20 else np.zeros(2)
+            walker.update()
+            walker.observe(CoMState(st[0], st[1] + kick))
+        assert bool(walker.triggers) is (push > 0.0), push
+    with pytest.raises(InvalidParameter) as info:
+        OnlineWalker(sole=sole, recovery=RecoveryConfig(capture_margin=depth))
+    assert info.value.field == "recovery.capture_margin" and "at rest" in str(info.value)
 
 
 @pytest.mark.parametrize("single_support", [0.1, 0.2])

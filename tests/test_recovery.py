@@ -254,7 +254,7 @@ def test_standing_survives_32_n_s_along_x_and_40_along_y(bundled, mj, direction,
 def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):
     J = 0.15 * bundled.mass
     omega = math.sqrt(9.81 / bundled.description.com_height)
-    assert J / (bundled.mass * omega) < 0.11 - RecoveryConfig().capture_margin
+    assert J / (bundled.mass * omega) < 0.11 - live(bundled, 0.0, 3.0).walker.capture_margin
     src = live(bundled, 0.0, 3.0)
     log = simulate_source(src, bundled, pushes=(Push(1.0, J, "x"),), mj=mj)
     assert not log.fell

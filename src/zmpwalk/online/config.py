@@ -12,6 +12,8 @@ from zmpwalk.exceptions import InvalidParameter
 
 BACKENDS: tuple[str, ...] = ("daqp", "quadprog", "proxqp", "osqp")
 """qpsolvers backends the walking QP is tested with (daqp measured fastest here)"""
+CAPTURE_MARGIN = 0.05
+"""[m] ``RecoveryConfig.capture_margin`` when None, for soles of 0.2 m or longer"""
 BACKEND_PACKAGES = {"daqp": "daqp", "quadprog": "quadprog", "proxqp": "proxsuite", "osqp": "osqp"}
 """the PyPI package of each backend (zmpwalk[bench] installs them all)"""
 
@@ -180,9 +182,10 @@ class RecoveryConfig(Config):
         0.02, "capture-point error above which the walker replans from the estimate", "m",
         ge=0.0, cli=False,
     )  # fmt: skip
-    capture_margin: float = param(
-        0.05, "standing: a step starts when the capture point comes this close to the "
-        "support polygon's edge", "m", cli=False,
+    capture_margin: float | None = param(
+        None, "standing: a step starts when the capture point comes this close to the "
+        "support polygon's edge (less than half the sole length; None: 0.05 m, or a "
+        "quarter of the sole length when that is less)", "m", cli=False,
     )  # fmt: skip
     step_threshold: float = param(
         0.05, "walking: capture-point error that starts recovery steps", "m", gt=0.0, cli=False
@@ -252,6 +255,7 @@ class RecoveryConfig(Config):
         if (
             self.stand_after_capture
             and self.stand_margin is not None
+            and self.capture_margin is not None
             and self.stand_margin <= self.capture_margin
         ):
             raise InvalidParameter(

@@ -23,6 +23,7 @@ from zmpwalk.constants import Side
 from zmpwalk.exceptions import InvalidParameter, check_finite
 from zmpwalk.footsteps.footstep import Footstep, SoleShape, StepLimits, StepTiming
 from zmpwalk.online.config import (
+    CAPTURE_MARGIN,
     QpMpcConfig,
     RecoveryConfig,
     _check_period_multiple,
@@ -132,20 +133,43 @@ def _lift(s: float) -> tuple[float, float]:
     return 64.0 * s**3 * r**3, 192.0 * s * s * r * r * (1.0 - 2.0 * s)
 
 
-def _stand_margin(recovery: RecoveryConfig | None, sole: SoleShape) -> float:
+def _capture_margin(recovery: RecoveryConfig | None, sole: SoleShape) -> float:
+    """The standing trigger's margin for ``sole`` [m]: ``capture_margin``, or 0.05 m and at
+    most a quarter of the sole length (half the depth of two soles side by side). One not
+    less than half the sole length is refused: the capture point at rest, at the centre
+    of two soles side by side, would start recovery steps."""
+    deepest = 0.5 * sole.length
+    if recovery is None or recovery.capture_margin is None:
+        return min(CAPTURE_MARGIN, 0.5 * deepest)
+    if recovery.capture_margin >= deepest:
+        raise InvalidParameter(
+            "recovery.capture_margin",
+            f"must be less than half the sole length = {deepest:g} m (the capture point at "
+            f"rest would start a step), got {recovery.capture_margin:g} m",
+        )
+    return recovery.capture_margin
+
+
+def _stand_margin(recovery: RecoveryConfig | None, sole: SoleShape, capture: float) -> float:
     """The stand's margin for ``sole`` [m]; inf without a stand. A ``stand_margin`` the
     soles cannot hold (two soles side by side are half a sole length deep, their
     centres at least a sole length less a sole width apart: the walker would never
-    stand) is refused. Derived from the sole (``stand_depth``), a margin not
-    beyond ``capture_margin`` (soles shorter than 2 capture_margin / stand_depth, where
-    a stand would start a standing recovery at once) leaves the stand out."""
+    stand) is refused, and so is one not beyond the standing trigger's ``capture``
+    margin [m] (a stand would start a standing recovery at once). Derived from the sole
+    (``stand_depth``), such a margin leaves the stand out."""
     if recovery is None or not recovery.stand_after_capture:
         return math.inf
     deepest = 0.5 * sole.length
     if recovery.stand_margin is None:
         margin = recovery.stand_depth * deepest
-        return margin if margin > recovery.capture_margin else math.inf
+        return margin if margin > capture else math.inf
     margin = recovery.stand_margin
+    if margin <= capture:
+        raise InvalidParameter(
+            "recovery.stand_margin",
+            f"must exceed capture_margin = {capture:g} m (standing, a capture point that "
+            f"close to the edge starts a step), got {margin:g} m",
+        )
     if margin >= deepest:
         raise InvalidParameter(
             "recovery.stand_margin",
@@ -218,7 +242,11 @@ class OnlineWalker:
                     T,
                 ),
             )
-        self.stand_margin = _stand_margin(recovery, self.sole)
+        self.capture_margin = _capture_margin(recovery, self.sole)
+        """[m] standing, a capture point this close to the support polygon's edge starts
+        recovery steps (``RecoveryConfig.capture_margin``, or 0.05 m, at most a quarter of
+        this sole's length)"""
+        self.stand_margin = _stand_margin(recovery, self.sole, self.capture_margin)
         """[m] how far inside both feet's polygon a recovery step lands the capture point
         to end the recovery standing (``RecoveryConfig.stand_margin``, or its
         ``stand_depth`` of half this sole's length; inf: no stand)"""
@@ -450,7 +478,7 @@ class OnlineWalker:
             return
         xi = self.capture_point(self._estimate)
         poly = self.support_polygon()
-        if signed_distance_inside(xi, poly) >= rc.capture_margin:
+        if signed_distance_inside(xi, poly) >= self.capture_margin:
             return
         if self._held_since is not None:  # pushed while standing after a recovery
             self._end_hold("pushed")
