@@ -227,10 +227,13 @@ def test_a_stand_margin_not_beyond_the_standing_trigger_is_refused() -> None:
     from zmpwalk.online.config import RecoveryConfig
 
     with pytest.raises(InvalidParameter) as info:
-        RecoveryConfig(stand_margin=0.05, capture_margin=0.05)
-    assert info.value.field == "stand_margin" and "capture_margin = 0.05 m" in str(info.value)
-    assert RecoveryConfig(stand_margin=0.05, capture_margin=0.04).stand_margin == 0.05
-    assert not RecoveryConfig(stand_after_capture=False, stand_margin=0.05).stand_after_capture
+        OnlineWalker(recovery=RecoveryConfig(stand_margin=0.05, capture_margin=0.05))
+    assert info.value.field == "recovery.stand_margin"
+    assert "capture_margin = 0.05 m" in str(info.value)
+    fine = RecoveryConfig(stand_margin=0.05, capture_margin=0.04)
+    assert OnlineWalker(recovery=fine).stand_margin == 0.05
+    off = RecoveryConfig(stand_after_capture=False, stand_margin=0.05)
+    assert OnlineWalker(recovery=off).stand_margin == math.inf
 
 
 @pytest.mark.parametrize("length", [0.22, 0.20])  # the bundled robot's soles, Talos's

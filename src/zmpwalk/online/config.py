@@ -250,16 +250,3 @@ class RecoveryConfig(Config):
         0.015, "walking: the command resumes once the capture point lies this close to the "
         "feet's midpoint (or after 4 stand_time)", "m", gt=0.0, cli=False,
     )  # fmt: skip
-
-    def check(self) -> None:
-        if (
-            self.stand_after_capture
-            and self.stand_margin is not None
-            and self.capture_margin is not None
-            and self.stand_margin <= self.capture_margin
-        ):
-            raise InvalidParameter(
-                "stand_margin",
-                f"must exceed capture_margin = {self.capture_margin:g} m (standing, a capture "
-                f"point that close to the edge starts a step), got {self.stand_margin:g} m",
-            )
