@@ -10,12 +10,12 @@ from zmpwalk.config import Config, param
 from zmpwalk.constants import GRAVITY
 from zmpwalk.exceptions import InvalidParameter
 
-BACKENDS: tuple[str, ...] = ("daqp", "quadprog", "proxqp", "osqp")
+BACKEND_PACKAGES = {"daqp": "daqp", "quadprog": "quadprog", "proxqp": "proxsuite", "osqp": "osqp"}
+"""the PyPI package of each backend (zmpwalk[bench] installs them all)"""
+BACKENDS: tuple[str, ...] = tuple(BACKEND_PACKAGES)
 """qpsolvers backends the walking QP is tested with (daqp measured fastest here)"""
 CAPTURE_MARGIN = 0.05
 """[m] ``RecoveryConfig.capture_margin`` when None, for soles of 0.2 m or longer"""
-BACKEND_PACKAGES = {"daqp": "daqp", "quadprog": "quadprog", "proxqp": "proxsuite", "osqp": "osqp"}
-"""the PyPI package of each backend (zmpwalk[bench] installs them all)"""
 
 
 def check_backend(backend: str, owner: type) -> None:

@@ -183,12 +183,12 @@ class RecordedRun:
         self.phase = _text_column(traj_path, "phase")
         joints_path, sim_path = self.dir / "joints.csv", self.dir / "sim.csv"
         self.sim = read_columns(sim_path) if sim_path.is_file() else None
-        self.joints = read_columns(joints_path) if joints_path.is_file() else None
-        simulated = _simulated_joints(self.dir / "sim_joints.csv", self.sim)
-        self.simulated_pose = simulated is not None
+        joints = _simulated_joints(self.dir / "sim_joints.csv", self.sim)
+        self.simulated_pose = joints is not None
         """the robot and its soles are MuJoCo's (sim_joints.csv, sim.csv), not the plan's"""
-        if simulated is not None:
-            self.joints = simulated
+        if joints is None and joints_path.is_file():
+            joints = read_columns(joints_path)  # (the plan's robot)
+        self.joints = joints
         self.robot = (
             robot if robot is not None else (_load_robot(self.summary) if self.joints else None)
         )
