@@ -11,6 +11,7 @@ from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, PlanFileEr
 from zmpwalk.footsteps import (
     Footstep,
     FootstepPlan,
+    SoleShape,
     StepLimits,
     StepTiming,
     arc,
@@ -137,6 +138,24 @@ def test_overlap_detected_with_yaw_even_when_width_is_fine() -> None:
     )
     with pytest.raises(InvalidFootstepPlan, match="overlap"):
         FootstepPlan(steps).validate()
+
+
+@pytest.mark.parametrize("y0", [0.0, 0.5309770984650385, 12.345])
+def test_soles_side_by_side_at_the_least_width_touch_without_overlapping(y0) -> None:
+    """Soles one sole width (0.12 m) apart, the width taken in floating point from any
+    y, touch along their edges; 1 mm closer, they overlap."""
+    width = SoleShape().width
+    for gap, ok in ((0.0, True), (-1e-3, False)):
+        right_y = y0 - 0.4 * width  # side-step prints as a walker writes them
+        left_y = right_y + width + gap
+        steps = (Footstep(0.0, left_y, 0.0, "left"), Footstep(0.0, right_y, 0.0, "right"))
+        plan = FootstepPlan((*steps, Footstep(0.0, left_y + 0.1, 0.0, "left")))
+        limits = StepLimits(min_step_width=min(width, width + gap))
+        if ok:
+            plan.validate(limits)
+        else:
+            with pytest.raises(InvalidFootstepPlan, match="overlap"):
+                plan.validate(limits)
 
 
 def test_limits_can_be_set() -> None:

@@ -119,6 +119,18 @@ def test_steps_inside_kinematic_polygon(walks, name) -> None:
         feet[ln.side] = stance.__class__(ln.x, ln.y, ln.yaw, ln.side)  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize("name", ["vx", "vy", "wz", "schedule"])
+def test_the_walk_as_a_footstep_plan_alternates_and_passes_its_checks(walks, name) -> None:
+    r = walks[name]
+    steps = r.plan.footsteps
+    sides = [s.side for s in steps]
+    # the two initial prints, the foot that steps first before the one that stays
+    assert sides[0] == r.landings[0].side != sides[1]
+    assert all(a != b for a, b in itertools.pairwise(sides[1:]))
+    assert [(s.x, s.y, s.side) for s in steps[2:]] == [(ln.x, ln.y, ln.side) for ln in r.landings]
+    r.plan.validate(LIMITS)
+
+
 def test_schedule_stops_and_restarts(walks) -> None:
     r = walks["schedule"]
     t_land = np.array([ln.t_land for ln in r.landings])

@@ -166,14 +166,19 @@ def _sole_polygon(step: Footstep, sole: SoleShape, margin: float) -> np.ndarray:
     return np.array([step.point_in_world(p) for p in grown.corners_in_sole()])
 
 
-def convex_polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
-    """Separating-axis test for two convex polygons given as (n, 2) vertex arrays."""
+def convex_polygons_overlap(a: np.ndarray, b: np.ndarray, tolerance: float = 0.0) -> bool:
+    """Separating-axis test for two convex polygons given as (n, 2) vertex arrays [m].
+
+    Polygons that touch, or overlap by at most ``tolerance`` [m] along an edge normal,
+    do not overlap.
+    """
     for poly in (a, b):
         edges = np.roll(poly, -1, axis=0) - poly
         normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         for n in normals:
             pa, pb = a @ n, b @ n
-            if pa.max() <= pb.min() or pb.max() <= pa.min():
+            if pa.max() <= pb.min() + tolerance or pb.max() <= pa.min() + tolerance:
                 return False
     return True
 
@@ -238,5 +243,6 @@ def _check_step(
     if convex_polygons_overlap(
         _sole_polygon(stance, sole, 0.5 * limits.sole_clearance),
         _sole_polygon(step, sole, 0.5 * limits.sole_clearance),
+        _TOL,
     ):
         raise InvalidFootstepPlan(f"footsteps[{i}]", "the soles of the two feet overlap")

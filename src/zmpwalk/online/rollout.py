@@ -144,12 +144,13 @@ def roll_out(
         ]
     )
     landings = tuple(walker.landings)
+    # the plan's first print is the foot that steps first (sides alternate from it)
     first_two = sorted(
         (
             Footstep(lf[0, 0], lf[0, 1], lf[0, 3], "left"),
             Footstep(rf[0, 0], rf[0, 1], rf[0, 3], "right"),
         ),
-        key=lambda f: f.side == (landings[0].side if landings else "right"),
+        key=lambda f: f.side != (landings[0].side if landings else "left"),
     )
     plan = FootstepPlan(
         tuple(first_two) + tuple(Footstep(ln.x, ln.y, ln.yaw, ln.side) for ln in landings),  # type: ignore[arg-type]
