@@ -55,6 +55,8 @@ def walks() -> dict[str, OnlineRollout]:
     return {
         "vx": roll_out(CommandSchedule.constant(0.3, 0.0, 0.0), 11.0),
         "vy": roll_out(CommandSchedule.constant(0.0, 0.1, 0.0), 11.0),
+        # near the lateral limit (0.206 m/s): the inner step at the least width
+        "vy_fast": roll_out(CommandSchedule.constant(0.0, 0.2, 0.0), 11.0),
         "wz": roll_out(CommandSchedule.constant(0.0, 0.0, 0.3), 11.0),
         "schedule": roll_out(
             CommandSchedule(
@@ -71,7 +73,9 @@ def walks() -> dict[str, OnlineRollout]:
     }
 
 
-@pytest.mark.parametrize(("name", "axis", "command"), [("vx", 0, 0.3), ("vy", 1, 0.1)])
+@pytest.mark.parametrize(
+    ("name", "axis", "command"), [("vx", 0, 0.3), ("vy", 1, 0.1), ("vy_fast", 1, 0.2)]
+)
 def test_mean_velocity_tracks_the_command(walks, name, axis, command) -> None:
     r = walks[name]
     a, b = steady(r)
@@ -92,14 +96,14 @@ def test_heading_rate_tracks_the_command(walks) -> None:
     assert np.linalg.norm(r.com[b, :2] - r.com[a, :2]) < 0.05
 
 
-@pytest.mark.parametrize("name", ["vx", "vy", "wz", "schedule"])
+@pytest.mark.parametrize("name", ["vx", "vy", "vy_fast", "wz", "schedule"])
 def test_zmp_inside_support_polygon_every_tick(walks, name) -> None:
     m = zmp_margins(walks[name])
     print(f"{name}: least ZMP margin {m.min() * 1e3:.2f} mm")
     assert m.min() >= -1e-6
 
 
-@pytest.mark.parametrize("name", ["vx", "vy", "wz", "schedule"])
+@pytest.mark.parametrize("name", ["vx", "vy", "vy_fast", "wz", "schedule"])
 def test_steps_inside_kinematic_polygon(walks, name) -> None:
     r = walks[name]
     steps = r.plan.footsteps
@@ -119,7 +123,7 @@ def test_steps_inside_kinematic_polygon(walks, name) -> None:
         feet[ln.side] = stance.__class__(ln.x, ln.y, ln.yaw, ln.side)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("name", ["vx", "vy", "wz", "schedule"])
+@pytest.mark.parametrize("name", ["vx", "vy", "vy_fast", "wz", "schedule"])
 def test_the_walk_as_a_footstep_plan_alternates_and_passes_its_checks(walks, name) -> None:
     r = walks[name]
     steps = r.plan.footsteps

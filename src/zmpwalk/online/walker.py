@@ -847,7 +847,7 @@ class OnlineWalker:
             lo = self.qp.min_step_width(yaw[K:] - yaw[K - 1 : n_prints - 1])
             L = self.limits
             nominal[:, 0] = np.clip(vx * Ts, -L.max_step_length, L.max_step_length)
-            nominal[:, 1] = sp * np.clip(cfg.step_width + sp * vy * Ts, lo, L.max_step_width)
+            nominal[:, 1] = sp * _nominal_widths(sp * vy * Ts, cfg.step_width, lo, L.max_step_width)
         init = None
         if cfg.warm_start and self._last_x is not None and self._last_x.shape[0] == 2 * st.n:
             init = self._shifted_guess(st.n, N, M)
@@ -939,3 +939,16 @@ class OnlineWalker:
             z, vz = H * h, H * dh / t_ss
         self._swing_pose = np.array([p[0], p[1], z, p[2]])
         self._swing_vel = np.array([v[0], v[1], vz, v[2]])
+
+
+def _nominal_widths(shift: np.ndarray, width: float, least: np.ndarray, most: float) -> np.ndarray:
+    """Nominal step widths [m] of prints moved ``shift`` [m] outward (negative: inward).
+
+    A stride's outer step is wider, its inner step narrower, by |shift| each, about
+    ``width``; where the inner step would go below ``least``, the pair moves out
+    together, so the stride still gains 2 |shift| (up to ``most``).
+    """
+    d = np.abs(shift)
+    outer = np.minimum(np.maximum(width + d, least + 2.0 * d), most)
+    inner = np.maximum(outer - 2.0 * d, least)
+    return np.where(shift > 0.0, outer, inner)
