@@ -86,6 +86,17 @@ def test_mean_velocity_tracks_the_command(walks, name, axis, command) -> None:
     assert seg.achieved[axis] == pytest.approx(command, rel=0.10)
 
 
+@pytest.mark.parametrize("horizon", [8, 12])
+def test_a_horizon_shorter_than_a_stride_still_tracks_a_sideways_command(horizon) -> None:
+    """The velocity is averaged over the horizon when it is shorter than the two-step
+    window (16 samples): the mean sideways velocity, from the CoM's displacement."""
+    r = roll_out(CommandSchedule.constant(0.0, 0.1, 0.0), 11.0, QpMpcConfig(horizon=horizon))
+    a, b = steady(r)
+    mean = (r.com[b, :2] - r.com[a, :2]) / (r.t[b] - r.t[a])
+    assert mean[1] == pytest.approx(0.1, rel=0.10)
+    assert abs(mean[0]) < 0.01
+
+
 def test_heading_rate_tracks_the_command(walks) -> None:
     r = walks["wz"]
     a, b = steady(r)

@@ -84,7 +84,8 @@ class QpMpcConfig(Config):
     velocity_weight: float = param(1.0, "weight on the CoM velocity error", "s^2/m^2", ge=0.0)
     velocity_window: int = param(
         2,
-        "steps the velocity error is averaged over (0: the velocity at each sample)",
+        "steps the velocity error is averaged over (the horizon when shorter; 0: the velocity "
+        "at each sample)",
         "",
         ge=0,
         integer=True,

@@ -14,9 +14,10 @@ point term)::
     alpha/2 |Vbar - V_ref|^2 + beta/2 |Z - W_k P_k - W_v F|^2 + gamma/2 |U|^2
       + delta/2 |F_m - F_{m-1} - R(theta_{m-1}) d_m|^2 + eps/2 (xi_N - target_N)^2
 
-where ``Vbar`` are the mean CoM velocities over one step period ending at each
-sample from one step period to N (the CoM sways within a step; its mean velocity is
-what a command asks for), or the sample velocities themselves when N is shorter.
+where ``Vbar`` are the mean CoM velocities over ``velocity_window`` steps (the whole
+horizon when shorter) ending at each sample from the window's end to N (the CoM sways
+within a stride; its mean velocity is what a command asks for), or the sample
+velocities themselves for a window of 0.
 The cost is the same for both axes, so the Hessian is ``blkdiag(H, H)``, built once per
 horizon *structure* (which sample lies in which phase, on which foot) and cached.
 The constraints, linear because every sole's yaw is planned beforehand (Herdt 2010,
@@ -101,10 +102,11 @@ class Prediction:
         self.Ppu, self.Pvu, self.Pau = Uc[:, 0, :], Uc[:, 1, :], Uc[:, 2, :]
         self.Pzs = self.Pps - self.eta * self.Pas
         self.Pzu = self.Ppu - self.eta * self.Pau
-        # velocity rows: the mean CoM velocity over a window of `window` samples (a step
-        # period) ending at each sample from `window` to N, or the sample velocity itself
-        # when the horizon is shorter than a window
-        if 0 < window <= N:
+        # velocity rows: the mean CoM velocity over a window of `window` samples (whole
+        # steps; the whole horizon when shorter) ending at each sample from `window` to N,
+        # or the sample velocity itself for window 0
+        window = min(window, N)
+        if window > 0:
             Ps_pad = np.vstack([np.array([[1.0, 0.0, 0.0]]), self.Pps])
             Pu_pad = np.vstack([np.zeros((1, N)), self.Ppu])
             hi = np.arange(window, N + 1)
