@@ -248,6 +248,36 @@ def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
         assert info.value.field == f"recovery.{name}" and "whole multiple" in str(info.value)
 
 
+def test_recovery_thresholds_that_could_not_act_are_refused() -> None:
+    """A step starts only at a replan from the estimate, so a step threshold below the
+    feedback threshold would act as that one; a trigger margin must lie inside."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    with pytest.raises(InvalidParameter, match=r"feedback_threshold = 0\.02 m") as info:
+        RecoveryConfig(step_threshold=0.01)
+    assert info.value.field == "step_threshold"
+    for margin in (0.0, -0.5):
+        with pytest.raises(InvalidParameter) as info:
+            RecoveryConfig(capture_margin=margin)
+        assert info.value.field == "capture_margin"
+    RecoveryConfig(step_threshold=0.02, capture_margin=0.01)
+
+
+@pytest.mark.parametrize("field", ["position", "velocity"])
+def test_a_state_that_is_not_finite_is_refused_before_it_reaches_the_qp(field) -> None:
+    from zmpwalk.online.config import RecoveryConfig
+
+    w = OnlineWalker(recovery=RecoveryConfig())
+    good = {"position": np.array([0.0, 0.0, 0.8]), "velocity": np.zeros(3)}
+    bad = CoMState(**{**good, field: np.array([np.nan, 0.0, 0.0])})
+    for feed in (w.observe, w.set_state):
+        with pytest.raises(InvalidParameter) as info:
+            feed(bad)
+        assert info.value.field == f"state.{field}" and "finite" in str(info.value)
+    w.observe(CoMState(**good))
+    w.update()
+
+
 def test_a_stand_margin_not_beyond_the_standing_trigger_is_refused() -> None:
     """Standing after a recovery with the capture point no deeper than capture_margin
     would start a standing recovery at once."""

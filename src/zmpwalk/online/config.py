@@ -186,11 +186,13 @@ class RecoveryConfig(Config):
     capture_margin: float | None = param(
         None, "standing: a step starts when the capture point comes this close to the "
         "support polygon's edge (less than half the sole length; None: 0.05 m, or a "
-        "quarter of the sole length when that is less)", "m", cli=False,
+        "quarter of the sole length when that is less)", "m", gt=0.0, cli=False,
     )  # fmt: skip
     step_threshold: float = param(
-        0.05, "walking: capture-point error that starts recovery steps", "m", gt=0.0, cli=False
-    )
+        0.05, "walking: capture-point error that starts recovery steps (not below "
+        "feedback_threshold: a step starts at a replan from the estimate)", "m", gt=0.0,
+        cli=False,
+    )  # fmt: skip
     single_support: float = param(
         0.2, "single support of a recovery step from standing", "s", gt=0.0, cli=False
     )
@@ -251,3 +253,11 @@ class RecoveryConfig(Config):
         0.015, "walking: the command resumes once the capture point lies this close to the "
         "feet's midpoint (or after 4 stand_time)", "m", gt=0.0, cli=False,
     )  # fmt: skip
+
+    def check(self) -> None:
+        if self.step_threshold < self.feedback_threshold:
+            raise InvalidParameter(
+                "step_threshold",
+                f"must be >= feedback_threshold = {self.feedback_threshold:g} m (a step "
+                f"starts at a replan from the estimate), got {self.step_threshold:g}",
+            )

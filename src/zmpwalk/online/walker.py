@@ -434,6 +434,7 @@ class OnlineWalker:
 
     def set_state(self, state: CoMState) -> None:
         """Replace the CoM state (a measurement); the next replan starts from it."""
+        _check_state(state)
         self._x[0] = np.asarray(state.position, dtype=float)[:2]
         self._x[1] = np.asarray(state.velocity, dtype=float)[:2]
         if state.acceleration is not None:
@@ -442,6 +443,7 @@ class OnlineWalker:
     # --------------------------------------------------------------- feedback
     def observe(self, estimate: CoMState) -> None:
         """The estimated CoM state of this tick (position, velocity); used with ``recovery``."""
+        _check_state(estimate)
         self._estimate = estimate
 
     def capture_point(self, state: CoMState | None = None) -> np.ndarray:
@@ -952,3 +954,18 @@ def _nominal_widths(shift: np.ndarray, width: float, least: np.ndarray, most: fl
     outer = np.minimum(np.maximum(width + d, least + 2.0 * d), most)
     inner = np.maximum(outer - 2.0 * d, least)
     return np.where(shift > 0.0, outer, inner)
+
+
+def _check_state(state: CoMState) -> None:
+    """Refuse a CoM state whose x, y are not finite (an estimate gone astray would
+    start a recovery from nowhere and fail inside the QP)."""
+    for name, unit in (("position", "m"), ("velocity", "m/s"), ("acceleration", "m/s^2")):
+        value = getattr(state, name)
+        if value is None and name == "acceleration":
+            continue
+        xy = np.asarray(value, dtype=float).reshape(-1)[:2]
+        if xy.shape != (2,) or not np.isfinite(xy).all():
+            raise InvalidParameter(
+                f"state.{name}",
+                f"must hold finite x, y in world [{unit}], got {np.asarray(value).tolist()!r}",
+            )
