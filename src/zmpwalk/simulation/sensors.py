@@ -6,7 +6,9 @@ so a run is reproducible given its seed:
 - IMU orientation: the reading is ``R_true exp([n]x)``, n ~ N(0, s^2 I) in the IMU frame,
   s = ``imu_noise`` [deg per axis];
 - gyro of matching scale: s_gyro = s / ``IMU_NOISE_TIME`` [rad/s per axis]
-  (0.5 deg -> 5 deg/s), the rate noise that integrates to about s within 0.1 s;
+  (0.5 deg -> 5 deg/s), white per tick of dt: integrated over a time tau it errs by
+  s_gyro sqrt(dt tau), 0.22 s over 0.1 s at dt = 5 ms (a rate noise density of
+  s_gyro sqrt(dt), 0.35 deg/s/sqrt(Hz) for 0.5 deg at 5 ms: it scales with dt);
 - accelerometer of matching scale: s_acc = g s [m/s^2 per axis], the specific-force
   noise whose tilt reading errs by s;
 - F/T: ``ft_force_noise`` [N] and ``ft_torque_noise`` [N m] per axis, in the sensor frame.
