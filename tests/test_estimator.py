@@ -173,3 +173,22 @@ def test_kinematic_estimate_is_the_pose_whose_imu_reads_so(request, name: str) -
         for i, M in enumerate(soles):
             np.testing.assert_allclose(out.sole_positions[i], M.translation, atol=1e-12)
             np.testing.assert_allclose(out.sole_rotations[i], M.rotation, atol=1e-12)
+
+
+def test_orientation_crossover_beyond_one_tick_correction_is_refused() -> None:
+    """With the gyro still, a small error obeys e <- (1 - 2 pi f_c dt) e (computed here,
+    pinocchio's exp/log): at f_c = 1 / (2 pi dt) the filter lands on the reading in one
+    tick; above, it overshoots (and diverges past twice that), so it is refused."""
+    from zmpwalk.exceptions import InvalidParameter
+
+    bound = 1.0 / (2.0 * math.pi * DT)
+    e0 = np.array([0.01, -0.004, 0.002])
+    for share in (0.5, 1.0):
+        f = OrientationFilter(share * bound, DT)
+        f.update(np.eye(3), np.zeros(3))
+        f.R = pin.exp3(e0)  # the estimate off the reading (identity) by e0
+        f.update(np.eye(3), np.zeros(3))
+        np.testing.assert_allclose(pin.log3(f.R), (1.0 - share) * e0, atol=1e-6)
+    with pytest.raises(InvalidParameter, match="orientation_crossover") as info:
+        OrientationFilter(1.01 * bound, DT)
+    assert f"{bound:.3g} Hz" in str(info.value)

@@ -45,6 +45,7 @@ from scipy.linalg import solve_discrete_are
 
 from zmpwalk.config import Config, param
 from zmpwalk.constants import GRAVITY
+from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.kinematics.whole_body import log3 as _log3_near_pi
 
 _EPS = float(np.finfo(np.float64).eps)
@@ -194,6 +195,15 @@ class OrientationFilter:
     """Complementary filter of the IMU orientation (world <- IMU) from gyro and attitude."""
 
     def __init__(self, crossover: float, dt: float) -> None:
+        # the error obeys e <- (1 - k dt) e per tick: k dt > 1 overshoots, > 2 diverges
+        if 2.0 * math.pi * crossover * dt > 1.0:
+            raise InvalidParameter(
+                "orientation_crossover",
+                f"must be <= 1 / (2 pi dt) = {1.0 / (2.0 * math.pi * dt):.3g} Hz at the "
+                f"controller period dt = {dt:g} s (above, each tick's correction overshoots "
+                f"the reading), got {crossover:g}",
+                owner=EstimatorConfig,
+            )
         self.k = 2.0 * math.pi * crossover
         self.dt = dt
         self.R: np.ndarray | None = None
