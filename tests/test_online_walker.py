@@ -234,6 +234,21 @@ def test_commands_beyond_the_limits_are_refused() -> None:
     w.set_command(vx_max, 0.0, 0.0)
 
 
+@pytest.mark.parametrize("duration", [0.002, 0.0, -1.0, math.nan])
+def test_a_walk_shorter_than_one_tick_is_refused(duration) -> None:
+    from zmpwalk.online.live import WalkerTargets
+
+    still = CommandSchedule.constant(0.0, 0.0, 0.0)
+    for start in (
+        lambda: roll_out(still, duration),
+        lambda: WalkerTargets(still, duration, QpMpcConfig()),
+    ):
+        with pytest.raises(InvalidParameter, match=r"dt = 0\.005 s") as info:
+            start()
+        assert info.value.field == "duration"
+    assert roll_out(still, 0.005).t.shape == (2,)
+
+
 def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
     from zmpwalk.online.config import RecoveryConfig
 

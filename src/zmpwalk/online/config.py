@@ -41,6 +41,16 @@ def _check_period_multiple(name: str, value: float, base_name: str, base: float)
     return n
 
 
+def check_duration(duration: float, dt: float) -> float:
+    """Return a walk's ``duration`` [s] as float, or refuse one shorter than a control
+    tick ``dt`` [s] (or not finite)."""
+    if not (math.isfinite(duration) and duration >= dt):
+        raise InvalidParameter(
+            "duration", f"must be at least one control tick, dt = {dt:g} s, got {duration!r}"
+        )
+    return float(duration)
+
+
 HORIZON_MAX = 100
 """largest MPC horizon N [samples]"""
 

@@ -19,7 +19,7 @@ from zmpwalk.balance.targets import Anchor, CoMFeedback, TickTargets
 from zmpwalk.footsteps.footstep import SoleShape, StepLimits, StepTiming
 from zmpwalk.kinematics.whole_body import SoleTarget, WholeBodyTargets
 from zmpwalk.online.commands import CommandSchedule
-from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
+from zmpwalk.online.config import QpMpcConfig, RecoveryConfig, check_duration
 from zmpwalk.online.walker import CoMState, OnlineWalker, WalkerTick
 from zmpwalk.planar import yaw_rotation_3d
 
@@ -57,6 +57,7 @@ class WalkerTargets:
         limits: StepLimits | None = None,
         recovery: RecoveryConfig | None = None,
     ) -> None:
+        duration = check_duration(duration, config.dt)
         self.walker = OnlineWalker(config, timing, sole, limits, recovery=recovery)
         self.commands = commands
         for row in commands.rows:  # refuse a command beyond the limits before the run

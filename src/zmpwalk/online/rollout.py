@@ -9,10 +9,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from zmpwalk.exceptions import InvalidParameter, check_positive
+from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, SoleShape, StepLimits, StepTiming
 from zmpwalk.online.commands import CommandSchedule
-from zmpwalk.online.config import QpMpcConfig
+from zmpwalk.online.config import QpMpcConfig, check_duration
 from zmpwalk.online.errors import CommandFileError
 from zmpwalk.online.walker import Landing, OnlineWalker
 from zmpwalk.reference.gait import GaitSamples
@@ -72,7 +72,7 @@ class OnlineRollout:
     landings: tuple[Landing, ...]
     stats: OnlineStats
     commands: np.ndarray
-    """command (vx, vy, wz) in force at each sample, (N, 3)"""
+    """command (vx, vy, wz) of the tick ending at each sample (set at its start), (N, 3)"""
 
 
 def roll_out(
@@ -86,8 +86,8 @@ def roll_out(
     settle_steps: int = 2,
 ) -> OnlineRollout:
     """Walk for ``duration`` [s] from standing, from the planned state at every replan."""
-    duration = check_positive("duration", duration)
     walker = OnlineWalker(config, timing, sole, limits, start)
+    duration = check_duration(duration, walker.config.dt)
     for row in commands.rows:
         try:
             walker.set_command(row.vx, row.vy, row.wz)
