@@ -8,6 +8,7 @@ import pytest
 import qpsolvers
 from geometry import margin_inside, sole_corners
 
+from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps import SoleShape, StepLimits, straight
 from zmpwalk.online import CoMState, OnlineWalker, QpInfeasible, QpMpcConfig
 from zmpwalk.online.fixed_plan import fixed_plan_trajectory
@@ -246,3 +247,21 @@ def test_a_backend_that_is_not_installed_is_refused_when_configured(backend: str
         with pytest.raises(InvalidParameter) as err:
             config(backend=backend)
         assert err.value.field == "backend" and f"pip install {package}" in err.value.message
+
+
+def test_a_sampling_period_whose_zmp_turns_between_ticks_is_refused() -> None:
+    """From rest, a jerk u > 0 held over a sample moves the ZMP z = c - (z_c/g) c'' back
+    (z < 0) while tau^2 < 6 z_c/g; the in-period bound needs that at every tick up to
+    T - dt. Here c(tau) = u tau^3 / 6 and c'' by central differences."""
+    z_c, g, dt = 0.4, 9.81, 0.005
+    for T in (0.49, 0.495, 0.5, 0.55):
+        tau = dt * np.arange(1, round(T / dt))
+        h = 1e-4
+        c = lambda s: s**3 / 6.0  # noqa: E731
+        zmp = c(tau) - z_c / g * (c(tau + h) - 2 * c(tau) + c(tau - h)) / h**2
+        if np.all(zmp < 0.0):
+            Prediction(T, 16, z_c, g, dt)
+        else:
+            with pytest.raises(InvalidParameter, match=r"\(T - dt\)\^2 < 6 z_c/g") as info:
+                Prediction(T, 16, z_c, g, dt)
+            assert info.value.field == "sampling_period"

@@ -129,8 +129,9 @@ class Prediction:
         if np.any(self.sub_gain >= 0.0):
             raise InvalidParameter(
                 "sampling_period",
-                f"T = {T:g} s is too long for z_c/g = {self.eta:.4f} s^2 "
-                f"(need T^2 < 6 z_c/g = {6 * self.eta:.4f} s^2)",
+                f"T = {T:g} s is too long for z_c/g = {self.eta:.4f} s^2: the ZMP between "
+                f"samples needs (T - dt)^2 < 6 z_c/g = {6 * self.eta:.4f} s^2, "
+                f"T < {math.sqrt(6 * self.eta) + dt:.4g} s at dt = {dt:g} s",
             )
 
 
