@@ -93,7 +93,8 @@ def _cross_columns(R: np.ndarray, i: int, j: int, k: int) -> None:
 @njit(cache=True)
 def log3(R: np.ndarray) -> np.ndarray:
     """Rotation vector of a rotation matrix R (3, 3): pinocchio's ``log3`` (R renormalised,
-    theta = acos((tr - 1) / 2)); within 1e-3 of pi the axis from the symmetric part."""
+    theta = acos((tr - 1) / 2)); within about 3.5e-3 rad of pi (cos theta < -1 + eps^(1/3))
+    the axis from the symmetric part."""
     Rn = np.empty((3, 3))
     for c in range(2):
         n = math.sqrt(R[0, c] * R[0, c] + R[1, c] * R[1, c] + R[2, c] * R[2, c])

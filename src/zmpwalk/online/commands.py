@@ -23,6 +23,14 @@ class Command(NamedTuple):
     wz: float
 
 
+class Velocity(NamedTuple):
+    """A walking velocity: (vx, vy) [m/s] in the heading frame, yaw rate wz [rad/s]."""
+
+    vx: float
+    vy: float
+    wz: float
+
+
 class CommandSchedule:
     """Commands in time order; each holds from its ``t`` until the next one's, and
     before the first row's ``t`` the command is zero (the walker stands)."""
@@ -46,13 +54,13 @@ class CommandSchedule:
         """One command held from t = 0."""
         return cls((Command(0.0, float(vx), float(vy), float(wz)),))
 
-    def at(self, t: float) -> tuple[float, float, float]:
-        """The command (vx, vy, wz) in force at time ``t`` [s] (zero before the first row)."""
+    def at(self, t: float) -> Velocity:
+        """The command in force at time ``t`` [s] (zero before the first row)."""
         i = bisect.bisect_right(self._times, t + 1e-12) - 1
         if i < 0:
-            return (0.0, 0.0, 0.0)
+            return Velocity(0.0, 0.0, 0.0)
         r = self.rows[i]
-        return (r.vx, r.vy, r.wz)
+        return Velocity(r.vx, r.vy, r.wz)
 
     def __repr__(self) -> str:
         return f"CommandSchedule({len(self.rows)} rows)"

@@ -22,6 +22,7 @@ import numpy as np
 from zmpwalk.constants import Side
 from zmpwalk.exceptions import InvalidParameter, check_finite
 from zmpwalk.footsteps.footstep import Footstep, SoleShape, StepLimits, StepTiming
+from zmpwalk.online.commands import Velocity
 from zmpwalk.online.config import (
     CAPTURE_MARGIN,
     QpMpcConfig,
@@ -331,11 +332,11 @@ class OnlineWalker:
         self.last_zmp_target = 0.5 * (left.position_in_world + right.position_in_world)
 
     # ---------------------------------------------------------------- command
-    def command_limits(self) -> tuple[float, float, float]:
+    def command_limits(self) -> Velocity:
         """Largest |vx| [m/s], |vy| [m/s], |wz| [rad/s] the step limits allow."""
         L, Ts = self.limits, self.step_period
         lo = float(self.qp.min_step_width(np.array([0.0]))[0])
-        return (
+        return Velocity(
             L.max_step_length / Ts,
             (L.max_step_width - lo) / (2.0 * Ts),
             L.max_yaw_change / Ts,
@@ -740,7 +741,7 @@ class OnlineWalker:
         out = lat if new.side == "left" else -lat
         tol = self.config.stop_tolerance
         if self._recovering:  # after recovery steps: stop at the first step roughly beside
-            tol = max(tol, 2.5 * tol)
+            tol *= 2.5
         return (
             abs(fwd) <= tol
             and abs(out - self.config.step_width) <= tol

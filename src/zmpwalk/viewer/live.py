@@ -22,7 +22,7 @@ import numpy as np
 
 from zmpwalk.constants import SIDES
 from zmpwalk.exceptions import InvalidParameter
-from zmpwalk.online.commands import Command, CommandSchedule
+from zmpwalk.online.commands import Command, CommandSchedule, Velocity
 from zmpwalk.online.config import QpMpcConfig
 from zmpwalk.online.source import OnlineWalk, walker_targets
 from zmpwalk.pipeline import RunSettings
@@ -39,9 +39,9 @@ class LiveCommand(CommandSchedule):
 
     def __init__(self) -> None:
         super().__init__([Command(0.0, 0.0, 0.0, 0.0)])
-        self.value = (0.0, 0.0, 0.0)
+        self.value = Velocity(0.0, 0.0, 0.0)
 
-    def at(self, t: float) -> tuple[float, float, float]:
+    def at(self, t: float) -> Velocity:
         return self.value
 
 
@@ -78,14 +78,14 @@ class LiveRun:
         """Simulated time since the last reset [s]."""
         return self.loop.t
 
-    def limits(self) -> tuple[float, float, float]:
+    def limits(self) -> Velocity:
         """Largest |vx| [m/s], |vy| [m/s], |wz| [rad/s] the step limits allow."""
         return self.source.walker.command_limits()
 
     def set_command(self, vx: float, vy: float, wz: float) -> None:
         """Command (vx, vy) [m/s] in the heading frame and wz [rad/s]; refused past the limits."""
         self.source.walker.set_command(vx, vy, wz)  # raises InvalidParameter with the maximum
-        self.command.value = (float(vx), float(vy), float(wz))
+        self.command.value = Velocity(float(vx), float(vy), float(wz))
 
     def push(self, impulse: float, direction: str, duration: float = 0.1) -> Push:
         """Push the base now: ``impulse`` [N s] along ``direction`` (x, -x, y, -y; world)."""
