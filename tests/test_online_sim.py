@@ -133,19 +133,31 @@ def test_qp_controller_on_a_fixed_plan(tmp_path) -> None:
     assert summary["inputs"]["controller"]["name"] == "qp"
 
 
-def test_the_summary_reports_the_simulated_velocity(bundled) -> None:
+@pytest.mark.parametrize(("vx", "wz"), [(0.3, 0.0), (0.0, 0.6)])
+def test_the_summary_reports_the_simulated_velocity(bundled, vx, wz) -> None:
+    """Forward, and turning past pi within the measured strides."""
     from zmpwalk.results.summary import run_summary
 
     desc = bundled.description
     cfg = PatternConfig(com_height=desc.com_height, sole=desc.soles["left"].shape)
-    walk = OnlineWalk(CommandSchedule.constant(0.3, 0.0, 0.0), 8.0)
+    walk = OnlineWalk(CommandSchedule.constant(vx, 0.0, wz), 10.0 if wz else 8.0)
     run = simulate_run(walk, RunSettings(pattern=cfg, video=False), bundled)
     segment = run_summary(run, bundled, "walk").online.velocity[0]
-    a, b = np.searchsorted(run.log.t, [segment.t_start, segment.t_end])
-    # the same mean from the positions (independent of the recorded velocities)
-    dx = (run.log.com_true[b, 0] - run.log.com_true[a, 0]) / (run.log.t[b] - run.log.t[a])
-    assert segment.simulated["vx"] == pytest.approx(dx, rel=0.02)
-    assert segment.simulated["vx"] == pytest.approx(0.3, rel=0.1)
+    log = run.log
+    a, b = np.searchsorted(log.t, [segment.t_start, segment.t_end])
+    span = log.t[b] - log.t[a]
+    # the same means from the positions and MuJoCo's sole sites, not the recorded
+    # velocities or the base: x travelled, and the soles' yaw summed tick to tick
+    dx = (log.com_true[b, 0] - log.com_true[a, 0]) / span
+    turn = np.diff(log.soles[a : b + 1, :, 2], axis=0)
+    turned = float(np.mean(np.sum((turn + np.pi) % (2 * np.pi) - np.pi, axis=0)))
+    if vx:
+        assert segment.simulated["vx"] == pytest.approx(dx, rel=0.02)
+        assert segment.simulated["vx"] == pytest.approx(vx, rel=0.1)
+    else:
+        assert turned > 1.2 * np.pi
+        assert segment.simulated["wz"] == pytest.approx(turned / span, rel=0.03)
+        assert segment.simulated["wz"] == pytest.approx(wz, rel=0.1)
 
 
 def test_an_online_walk_stops_and_rests_after_its_command(bundled) -> None:

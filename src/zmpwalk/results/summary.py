@@ -339,9 +339,9 @@ def simulated_velocity(
     yaw = 0.5 * (pattern.left_foot[a:b, 3] + pattern.right_foot[a:b, 3])
     v = log.com_vel_true[a:b]
     c, s = np.cos(yaw), np.sin(yaw)
-    qx, qy, qz, qw = log.base_quaternion[[a, b]].T
+    qx, qy, qz, qw = log.base_quaternion[a : b + 1].T  # every tick: a turn may pass pi
     base_yaw = np.unwrap(np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy**2 + qz**2)))
-    wz = (base_yaw[1] - base_yaw[0]) / (log.t[b] - log.t[a])
+    wz = (base_yaw[-1] - base_yaw[0]) / (log.t[b] - log.t[a])
     return _axes((np.mean(c * v[:, 0] + s * v[:, 1]), np.mean(-s * v[:, 0] + c * v[:, 1]), wz))
 
 
