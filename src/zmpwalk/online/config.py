@@ -62,7 +62,8 @@ def check_horizon(horizon: int, period: float, step_period: float, owner: type) 
     (measured: at N T = 0.5 s against a 0.8 s step a 0.1 m/s walk ran 6 m sideways
     before the QP found no solution; at 0.7 s the command (0.3, 0.1, 0.2) did, where
     0.2 m/s still walked). A fixed plan's known steps need no such bound: a short
-    horizon only tracks worse."""
+    horizon tracks worse, down to about half a single support (shorter, the CoM runs
+    away: see ``fixed_plan._short_horizon``)."""
     least = math.ceil(step_period / period - 1e-9)
     if horizon < least:
         hint = f" (at most {HORIZON_MAX}: a longer sampling period)" if least > HORIZON_MAX else ""

@@ -20,6 +20,7 @@ from zmpwalk.constants import GRAVITY
 from zmpwalk.exceptions import InvalidFootstepPlan, InvalidParameter, check_positive
 from zmpwalk.footsteps.footstep import FootstepPlan, SoleShape, StepLimits, StepTiming
 from zmpwalk.online.config import FixedPlanConfig
+from zmpwalk.online.errors import QpInfeasible
 from zmpwalk.online.qp import DS, SS, Prediction, QpWeights, WalkingQp, ds, ss
 
 
@@ -164,10 +165,13 @@ def fixed_plan_trajectory(
             window = window + [pad] * (N - len(window))
             local, base, K = _local(window)
             st = qp.structure(local, K, 0)
-            res = qp.solve(
-                st, x, xy[base : base + K], yaw_all[base : base + K],
-                side_all[base : base + K], v_ref, nominal, t=k * dt, initvals=init,
-            )  # fmt: skip
+            try:
+                res = qp.solve(
+                    st, x, xy[base : base + K], yaw_all[base : base + K],
+                    side_all[base : base + K], v_ref, nominal, t=k * dt, initvals=init,
+                )  # fmt: skip
+            except QpInfeasible as err:
+                raise _short_horizon(err, N * T, tm.single_support) from None
             u = res.jerk[0].copy()
             times.append(res.build_time + res.solve_time)
         state[k] = x
@@ -175,3 +179,20 @@ def fixed_plan_trajectory(
         x = A @ x + B * u
     zmp = state[:, 0] - (com_height / gravity) * state[:, 2]
     return FixedPlanTrajectory(np.arange(n) * dt, state, jerk, zmp, np.array(times))
+
+
+def _short_horizon(err: QpInfeasible, span: float, single_support: float) -> QpInfeasible:
+    """``err``, with the likely cause when the horizon ``span`` [s] is shorter than a
+    single support [s]: the CoM ran away unseen (measured: N T = 0.4 s with 1.1 s single
+    supports; 0.5 s walks)."""
+    if span >= single_support:
+        return err
+    why = (
+        f"walking QP infeasible: its horizon, N T = {span:g} s, is shorter than the "
+        f"{single_support:g} s single support and let the CoM run away; raise the horizon "
+        "(--qp-horizon)"
+    )
+    return QpInfeasible(
+        why, problem=err.problem, constraint_set=err.constraint_set, t=err.t, state=err.state,
+        backend=err.backend,
+    )  # fmt: skip
