@@ -600,6 +600,20 @@ def test_a_server_host_that_is_not_this_machines_is_refused(tmp_path) -> None:
             assert_refused(zmpwalk(*args), "'--host'", words)
 
 
+def test_a_server_port_already_taken_is_refused(tmp_path) -> None:
+    """A --port another socket listens on: viser served on the next port instead, away
+    from the address a user forwards with ssh -L."""
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = str(taken.getsockname()[1])
+        for args in (["view", str(tmp_path)], ["drive"]):
+            proc = zmpwalk(*args, "--port", port, "--no-browser")
+            assert_refused(proc, "'--port'", f"{port} is taken on 127.0.0.1")
+
+
 def test_drive_help_does_not_list_the_arm_motion_it_refuses() -> None:
     """drive moves no arms: its --dance-* are refused (below), so its help leaves them out;
     stand, which has --dance, lists them."""
@@ -671,15 +685,27 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
          "with the terminal cost a slow pole stays unstable at small --rw under the log "
          "weights: increase --rw (3e-5 is stable"),
         (["stand", "--step-width", "0.05"],
-         "--step-width: footsteps[1] of the generated stand: step width 0.050 m is below"),
+         "--step-width: must lie in [0.12, 0.45] m (step limits, sole), got 0.05"),
         (["walk", "--robot", "nosuch"], "--robot: nosuch is not a file"),
+        (["stand", "--duration", "inf"], "--duration: must be finite and > 0 [s], got inf"),
+        (["stand", "--duration", "1", "--dt", "0.003"],
+         "--dt: must divide the recovery steps' MPC sampling_period into whole ticks"),
+        (["plan", "--steps", "2", "--sideways", "--step-length", "0.5"],
+         "--step-length: footsteps[2] of the generated walk: step width 0.700 m exceeds"),
+        (["plan", "--sideways", "--turn", "0.2", "--steps", "4", "--step-length", "0.1"],
+         "--turn: a sideways walk keeps its heading: must be 0 with sideways, got 0.2"),
     ],
 )  # fmt: skip
 def test_an_error_names_the_option_the_user_set(tmp_path, args, words) -> None:
     """The QP period that breaks the step timing names --qp-sampling-period (it named the
-    --double-support the user left alone), a stand's generated footprints are a stand's,
-    a --robot that is no file names --robot."""
-    assert_refused(zmpwalk(*args, "--out", str(tmp_path / "o")), words)
+    --double-support the user left alone), a stand's step width names its bounds, a
+    --robot that is no file names --robot; a stand's errors name a stand's options
+    (--duration, not the walk's --standing; --dt, not the --qp-sampling-period it lacks),
+    a sideways walk's width its --step-length, and a sideways walk refuses a turn it
+    would drop. Each before any stage."""
+    result = zmpwalk(*args, "--out", str(tmp_path / "o"))
+    assert_refused(result, words)
+    assert "zmpwalk: simulation" not in result.stdout + result.stderr
     assert not (tmp_path / "o").exists()
 
 
@@ -714,3 +740,14 @@ def test_a_plan_summary_without_its_command_is_still_a_plan(tmp_path) -> None:
     result = CliRunner().invoke(app, ["plot", str(out)])
     assert result.exit_code == 0, result.output
     assert (out / "plan.png").is_file()
+
+
+def test_a_fixed_plan_horizon_that_lets_the_com_run_away_says_so(tmp_path) -> None:
+    """N T = 0.3 s against 0.7 s single supports: the QP loses the CoM; the error names
+    the horizon against the single support, not only the constraint set."""
+    result = zmpwalk(
+        "plan", "--steps", "4", "--controller", "qp", "--qp-horizon", "3",
+        "--out", str(tmp_path / "o"),
+    )  # fmt: skip
+    assert_refused(result, "N T = 0.3 s, is shorter than the 0.7 s single support", "--qp-horizon")
+    assert not (tmp_path / "o").exists()

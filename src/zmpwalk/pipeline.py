@@ -25,6 +25,7 @@ from zmpwalk.simulation.log import Push, SimulationLog, check_pushes
 if TYPE_CHECKING:
     from zmpwalk.dynamics.correction import MultibodyCorrection
     from zmpwalk.kinematics.joint_trajectory import JointTrajectory
+    from zmpwalk.online.live import WalkerTargets
     from zmpwalk.online.rollout import OnlineRollout
     from zmpwalk.robots.model import RobotModel
     from zmpwalk.simulation.mujoco_model import MujocoRobot, SimulationConfig
@@ -237,6 +238,19 @@ def _is_standing(plan: FootstepPlan) -> bool:
     return len(plan.footsteps) == 2
 
 
+def _live_walker(source: Source, settings: RunSettings) -> WalkerTargets | None:
+    """The walker ticked by the closed loop: an online walk's, or a stand's when it takes
+    recovery steps; None for a walk on a footstep plan."""
+    if isinstance(source, OnlineWalk):
+        return walker_targets(source, settings.pattern, settings.recovery)
+    if _is_standing(source) and settings.recovery.stepping:
+        from zmpwalk.online.source import standing_walk
+
+        walk = standing_walk(source, settings.pattern)
+        return walker_targets(walk, settings.pattern, settings.recovery)
+    return None
+
+
 def simulate_run(
     source: Source,
     settings: RunSettings,
@@ -262,6 +276,7 @@ def simulate_run(
     )
     dt = settings.pattern.dt
     check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, True))
+    live = _live_walker(source, settings)  # (built first: its settings refused before any stage)
     planned = plan_run(source, settings.pattern, robot, settings.multibody_correction, on_stage)
     from zmpwalk.simulation.closed_loop import simulate
     from zmpwalk.simulation.mujoco_model import build_mujoco
@@ -273,14 +288,6 @@ def simulate_run(
         from zmpwalk.simulation.video import make_recorder
 
         recorder, why = make_recorder(mj.model, mj.base_body)
-    live = None
-    if isinstance(source, OnlineWalk):
-        live = walker_targets(source, settings.pattern, settings.recovery)
-    elif _is_standing(source) and settings.recovery.stepping:
-        from zmpwalk.online.source import standing_walk
-
-        walk = standing_walk(source, settings.pattern)
-        live = walker_targets(walk, settings.pattern, settings.recovery)
     if live is None:
         log = simulate(
             planned.pattern, robot, settings.controller, settings.simulation, settings.pushes,

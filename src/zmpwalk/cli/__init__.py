@@ -60,6 +60,11 @@ def message_of(err: ZmpwalkError) -> str:
         if flag is not None:  # a generated step: the option that sized it
             what = "stand" if ctx is not None and ctx.info_name == "stand" else "walk"
             return f"{flag}: {err.field} of the generated {what}: {err.message}"
+    if "multiple of dt" in err.message and not _has_option(flag_of(err)):  # (stand: --dt)
+        return (
+            f"--dt: must divide the recovery steps' MPC {err.field} into whole ticks "
+            f"({err.field} {err.message})"
+        )
     period = "multiple of sampling_period" in err.message and given("qp_sampling_period")
     if period and not given(err.field):  # the period set breaks a timing left as it was
         return (
@@ -79,11 +84,18 @@ RUN_SIZE = (
 """the options that set how many samples a run has (named by a memory refusal)"""
 
 
+def _has_option(flag: str) -> bool:
+    """Whether the running command has the option ``flag`` (``--name``)."""
+    ctx = click.get_current_context(silent=True)
+    return ctx is not None and any(flag in p.opts for p in ctx.command.params)
+
+
 def _generator_flag(message: str) -> str | None:
     """The option of the step generator that set the quantity a plan's limit names."""
+    sideways = given("sideways")  # its lateral shift per stride is --step-length
     for quantity, dests in (
         ("step length", ("step_length",)),
-        ("step width", ("step_width", "turn")),
+        ("step width", ("step_length", "step_width") if sideways else ("step_width", "turn")),
         ("yaw change", ("turn",)),
     ):
         if message.startswith(quantity):

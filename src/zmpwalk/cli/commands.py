@@ -8,6 +8,7 @@ folder that is published only when the run has succeeded (``results.output``).
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -194,8 +195,8 @@ def stand(
     from zmpwalk.exceptions import InvalidParameter
 
     check_out_dir(out_dir)
-    if not duration > 0 or duration != duration:
-        raise InvalidParameter("duration", f"must be > 0 [s], got {duration:g}")
+    if not (math.isfinite(duration) and duration > 0):
+        raise InvalidParameter("duration", f"must be finite and > 0 [s], got {duration:g}")
     robot = _load_robot(robot_name)
     footstep_plan = standing_plan(values["step_width"] or robot.description.step_width, duration)
     cfg = cli_settings.pattern_config(values, "preview", robot.description)
@@ -325,6 +326,26 @@ def _serves(family: int, kind: int, address: tuple[Any, ...]) -> None:
             client.connect((target, port, *address[2:]))
 
 
+def check_port(host: str, port: int) -> None:
+    """Refuse a given ``port`` that a server cannot bind at ``host`` (viser would serve
+    on the next free one instead, away from the address the user forwards)."""
+    import socket
+
+    if not port:
+        return
+    family, kind, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    with socket.socket(family, kind) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a server binds
+        try:
+            probe.bind(address)
+        except OSError as err:
+            raise click.BadParameter(
+                f"{port} is taken on {host} ({err.strerror or err}); give another, or 0 "
+                "for a free one",
+                param_hint="'--port'",
+            ) from None
+
+
 def server_options(command: Any) -> Any:
     """--port and --host of the servers (view, drive); 127.0.0.1 by default."""
     command = option(
@@ -344,6 +365,7 @@ def server_options(command: Any) -> Any:
 def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
     """Replay the run in RUN_DIR (a folder walk, stand or plan wrote) in a browser 3D
     viewer (viser); prints its URL, serves until Ctrl-C."""
+    check_port(host, port)
     _check_run_dir(run_dir, needs_sim=False)
     try:
         from zmpwalk.viewer.replay import serve_replay
@@ -494,6 +516,8 @@ def drive(
     no_browser: bool,
 ) -> None:
     """Walk the robot live in real time: set the velocity, push it, reset it after a fall."""
+    if viewer == "browser":
+        check_port(host, port)
     robot = _load_robot(robot_name)
     desc = robot.description
     values.setdefault("video", False)

@@ -151,13 +151,23 @@ class StandardWalk(Config):
     :func:`straight`.
     """
 
-    steps: int = param(10, "number of steps (a closing step is added)", integer=True, ge=1)
+    steps: int = param(
+        10, "number of steps (a closing step is added); with sideways, strides of two steps",
+        integer=True, ge=1,
+    )  # fmt: skip
     step_length: float = param(
         0.2, "step length; < 0 walks backward; with sideways, the lateral shift per stride", "m"
     )
     step_width: float = param(0.2, "lateral distance between the sole centres", "m", gt=0.0)
     turn: float = param(0.0, "heading change per step; with step_length 0, turn in place", "rad")
     sideways: bool = param(False, "walk sideways (left if step_length > 0)")
+
+    def check(self) -> None:
+        if self.sideways and self.turn != 0.0:
+            raise InvalidParameter(
+                "turn",
+                f"a sideways walk keeps its heading: must be 0 with sideways, got {self.turn:g}",
+            )
 
     @property
     def n_steps(self) -> int:
