@@ -100,16 +100,37 @@ def test_compiled_exp_and_log_agree_with_pinocchio() -> None:
 
 
 def test_orientation_filter_tick_is_the_complementary_filter_formula() -> None:
-    """One tick R exp(dt [gyro + k log(R' R_imu)]x), recomputed with pinocchio."""
+    """One tick R exp(dt [gyro + k_n log(R' R_imu)]x), recomputed with pinocchio, with
+    the start's gain k_n = max(k, 1 / ((n + 1) dt)) at the n-th reading after the first."""
     rng = np.random.default_rng(4)
     f = OrientationFilter(2.0, DT)
     R = pin.exp3(rng.normal(size=3))
     f.update(R, np.zeros(3))
-    for _ in range(100):
+    for n in range(1, 101):
         R_imu = f.R @ pin.exp3(rng.normal(0.0, 0.02, 3))
         gyro = rng.normal(0.0, 0.5, 3)
-        expected = f.R @ pin.exp3((gyro + f.k * pin.log3(f.R.T @ R_imu)) * DT)
+        k = max(2.0 * math.pi * 2.0, 1.0 / ((n + 1) * DT))
+        expected = f.R @ pin.exp3((gyro + k * pin.log3(f.R.T @ R_imu)) * DT)
         np.testing.assert_allclose(f.update(R_imu, gyro), expected, rtol=0, atol=1e-15)
+        assert f.settling == (k > 2.0 * math.pi * 2.0)
+
+
+def test_the_orientation_filter_starts_from_the_mean_of_its_readings() -> None:
+    """Still (gyro 0), small reading errors: for the first 1 / (k dt) readings the
+    estimate is their mean (numpy's, of the rotation vectors), not the first one; then
+    the readings' weight settles to k dt."""
+    rng = np.random.default_rng(7)
+    true = pin.exp3(np.array([0.02, -0.01, 0.3]))
+    f = OrientationFilter(2.0, DT)
+    errors = rng.normal(0.0, math.radians(2.0), (12, 3))
+    for e in errors:
+        f.update(true @ pin.exp3(e), np.zeros(3))
+    mean = errors.mean(axis=0)
+    np.testing.assert_allclose(pin.log3(true.T @ f.R), mean, atol=2e-4)
+    assert f.settling
+    for _ in range(10):
+        f.update(true, np.zeros(3))
+    assert not f.settling
 
 
 def test_kalman_tick_is_the_filter_formula() -> None:

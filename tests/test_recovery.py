@@ -270,6 +270,28 @@ def test_imu_and_ft_noise_filtered(bundled, mj, standard_walk):
     assert not simulate(standard_walk, bundled, ControllerConfig(), mj=mj, sensors=worse).fell
 
 
+@pytest.mark.parametrize("seed", [0, 3])
+def test_imu_noise_alone_sets_off_no_recovery_step_standing(bundled, mj, seed) -> None:
+    """Standing 3 s, unpushed, IMU 2 deg and F/T noise: no trigger and no step (seed 3's
+    first reading put the kinematic CoM 58 mm off). MuJoCo's capture point stays deeper
+    inside scipy's hull of the soles than the trigger's margin, so a trigger would be
+    the estimate's alone."""
+    sensors = SensorConfig(imu_noise=2.0, ft_force_noise=2.0, ft_torque_noise=0.2, seed=seed)
+    src = live(bundled, 0.0, 3.0)
+    log = simulate_source(src, bundled, mj=mj, sensors=sensors)
+    assert not log.fell
+    feet = src.walker.feet()
+    d = bundled.description.soles["left"].shape
+    corners = np.vstack(
+        [sole_corners(np.array([f.x, f.y, f.yaw]), d.length, d.width) for f in feet.values()]
+    )
+    omega = math.sqrt(9.81 / bundled.description.com_height)
+    xi = log.com_true[:, :2] + log.com_vel_true / omega
+    shallowest = min(margin_inside(p, corners) for p in xi)
+    assert shallowest > src.walker.capture_margin
+    assert src.walker.triggers == [] and src.walker.recovery_steps == []
+
+
 def test_latency_of_20_ms_with_the_default_gains_scaled_for_the_delay(bundled, mj, standard_walk):
     """The default gains, k_p lowered from the known delay (delay_gain_scaling), the CoM
     predicted across it: no fall, the physical ZMP within 40 mm RMS of its reference."""

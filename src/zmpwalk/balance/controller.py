@@ -20,7 +20,12 @@ import pinocchio as pin
 from zmpwalk.balance.estimation import FootSensor, KinematicEstimator, ZmpEstimator
 from zmpwalk.balance.foot_damping import FootDamping, FootDampingGains
 from zmpwalk.balance.stabilizer import CoMZmpStabilizer, StabilizerGains, delay_scaled_gains
-from zmpwalk.balance.state_estimation import CoMKalman, EstimatorConfig, OrientationFilter
+from zmpwalk.balance.state_estimation import (
+    CoMKalman,
+    EstimatorConfig,
+    OrientationFilter,
+    kinematic_noise,
+)
 from zmpwalk.balance.targets import Anchor, CoMFeedback, PatternTargets, TargetSource, TickTargets
 from zmpwalk.config import Config, param
 from zmpwalk.constants import SIDES
@@ -150,7 +155,9 @@ class BalanceController:
 
     ``measurement_delay`` [s] is the known age of every measurement: the estimate is
     predicted across it (:meth:`CoMKalman.predict`) and the ZMP feedback compares the
-    measured ZMP with the reference of the tick it was measured at.
+    measured ZMP with the reference of the tick it was measured at. ``imu_noise``
+    [deg per axis] is the known noise of the IMU's orientation: the CoM filter weighs
+    the kinematic CoM by it (:func:`kinematic_noise`).
     """
 
     def __init__(
@@ -160,6 +167,7 @@ class BalanceController:
         sensors: dict[str, FootSensor],
         config: ControllerConfig | None = None,
         measurement_delay: float = 0.0,
+        imu_noise: float = 0.0,
     ) -> None:
         self.robot = robot
         source: TargetSource = (
@@ -181,8 +189,9 @@ class BalanceController:
         self.zmp_estimator = ZmpEstimator(sensors, source.gravity)
         est = self.config.estimator
         self.orientation = OrientationFilter(est.orientation_crossover, dt)
+        noise = kinematic_noise(est.kinematic_noise, imu_noise, self.z_c)
         self.com_filter = (
-            CoMKalman(dt, self.z_c, source.gravity, est.kinematic_noise, est.force_noise)
+            CoMKalman(dt, self.z_c, source.gravity, noise, est.force_noise)
             if est.com_filter
             else None
         )
@@ -285,6 +294,8 @@ class BalanceController:
                 self.zmp_filtered += self._alpha * (zmp.zmp - self.zmp_filtered)
         # CoM state at tick j, then predicted to tick k through the commanded ZMPs
         if self.com_filter is not None:
+            if self.orientation.settling:  # the kinematic CoM still moves with the tilt
+                self.com_filter.restart()  # estimate: the robot starts at rest
             x = self.com_filter.update(est.com, zmp.zmp)
             if self.delay:
                 x = self.com_filter.predict(
@@ -293,7 +304,10 @@ class BalanceController:
             com_xy, com_v = x[0], x[1]
         else:
             com_xy, com_v = est.com[:2], np.zeros(2)
-        ref = self.source.step(k, CoMFeedback(com_xy, com_v))
+        # no feedback while the orientation filter settles: the estimate rests on too
+        # few readings to start a recovery from
+        settled = not self.orientation.settling
+        ref = self.source.step(k, CoMFeedback(com_xy, com_v) if settled else None)
         self._refs[k] = ref
         for old in (k - self.delay - 2,):
             self._refs.pop(old, None)

@@ -184,12 +184,27 @@ class EstimatorConfig(Config):
         True, "estimate the CoM (position, velocity) with the pendulum Kalman filter", cli=False
     )
     kinematic_noise: float = param(
-        0.003, "standard deviation of the kinematic CoM measurement", "m", gt=0.0, cli=False
-    )
+        0.003, "standard deviation of the kinematic CoM measurement (with an IMU's noise "
+        "known, more: kinematic_noise())", "m", gt=0.0, cli=False,
+    )  # fmt: skip
     force_noise: float = param(
         20.0, "standard deviation of the unmodelled horizontal acceleration (pushes, model error)",
         "m/s^2", gt=0.0, cli=False,
     )  # fmt: skip
+
+
+IMU_TILT_FACTOR = 2.0
+"""the kinematic CoM's noise from the IMU: this many times z_c by its orientation noise
+(the filtered orientation's error is slow, not the white noise the CoM filter models;
+measured on the bundled robot standing, see docs/simulation.md)"""
+
+
+def kinematic_noise(base: float, imu_noise: float, com_height: float) -> float:
+    """The kinematic CoM's standard deviation [m]: ``base`` [m] and the CoM displacement
+    of the IMU's orientation noise ``imu_noise`` [deg per axis] at ``com_height`` [m],
+    IMU_TILT_FACTOR z_c theta, added in quadrature."""
+    tilt = IMU_TILT_FACTOR * com_height * math.radians(imu_noise)
+    return math.hypot(base, tilt)
 
 
 class OrientationFilter:
@@ -208,17 +223,31 @@ class OrientationFilter:
         self.k = 2.0 * math.pi * crossover
         self.dt = dt
         self.R: np.ndarray | None = None
+        self.n = 0
+        """readings taken since the first"""
 
     def update(self, R_meas: np.ndarray, gyro: np.ndarray | None) -> np.ndarray:
-        """Advance one tick with the reading ``R_meas`` (3, 3) and the IMU-frame rate [rad/s]."""
+        """Advance one tick with the reading ``R_meas`` (3, 3) and the IMU-frame rate [rad/s].
+
+        The gain starts at 1 / (n + 1) for the n-th reading after the first, the running
+        mean of the readings carried by the gyro, until it falls to k dt: the start
+        rests on all the readings so far, not on the first one alone.
+        """
         if self.k <= 0.0 or gyro is None:
             self.R = R_meas
             return R_meas
         if self.R is None:
             self.R = R_meas.copy()
             return self.R
-        self.R = orientation_step(self.R, R_meas, gyro, self.k, self.dt)
+        self.n += 1
+        k = max(self.k, 1.0 / ((self.n + 1) * self.dt))
+        self.R = orientation_step(self.R, R_meas, gyro, k, self.dt)
         return self.R
+
+    @property
+    def settling(self) -> bool:
+        """Whether the start's running mean is still under way (gain above k)."""
+        return self.k > 0.0 and (self.n + 1) * self.dt * self.k < 1.0
 
 
 class CoMKalman:
@@ -267,6 +296,10 @@ class CoMKalman:
         z = self._no_zmp if zmp is None else np.asarray(zmp, dtype=float)
         self.x = kalman_step(self.A, self.B, self.gain, self.x, self._p, y, z)
         return self.x.copy()
+
+    def restart(self) -> None:
+        """Start again at the next measurement, at rest there."""
+        self.x = None
 
     def shift(self, delta: np.ndarray) -> None:
         """Move the state's position (and the held ZMP) by ``delta`` (x, y) [m]: a change

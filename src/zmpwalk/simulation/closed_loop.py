@@ -150,8 +150,9 @@ class ClosedLoop:
         self.dt = source.dt
         self.n_sub = physics_steps(self.dt, m.opt.timestep)
         self.sensor_model = SensorModel(self.sensor_config, self.dt)
+        sc = self.sensor_config
         self.controller = BalanceController(
-            robot, source, foot_sensors(self.mj), controller_config, self.sensor_config.latency
+            robot, source, foot_sensors(self.mj), controller_config, sc.latency, sc.imu_noise
         )
         self.data = mujoco.MjData(m)
         q0 = self.controller.q_ref
