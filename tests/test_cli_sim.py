@@ -333,6 +333,24 @@ def test_latency_lowers_the_applied_zmp_gain_and_says_so(tmp_path) -> None:
     assert soles["land_flat"] is cfg.land_flat and soles["reach_knee"] == cfg.reach_knee
 
 
+def test_the_summary_records_the_kinematic_noise_the_imu_noise_asked_for(tmp_path) -> None:
+    """docs/simulation.md: sqrt(3 mm^2 + (2 z_c s)^2) for an IMU noise s."""
+    import math
+
+    from zmpwalk.robots import load_robot
+
+    out = tmp_path / "stand"
+    args = ["stand", "--duration", "0.5", "--imu-noise", "1", "--no-video", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    est = json.loads((out / "summary.json").read_text())["estimator"]
+    z_c = load_robot("bundled").description.com_height
+    assert est["kinematic_noise"] == 0.003
+    assert est["kinematic_noise_applied"] == pytest.approx(
+        math.sqrt(0.003**2 + (2 * z_c * math.pi / 180) ** 2), rel=1e-12
+    )
+
+
 def test_each_push_is_judged_up_to_the_next_and_a_fall_named_after_the_last(tmp_path) -> None:
     """5 N s at 1 s, then 60 N s at 2.5 s that throws the robot: the first push's figures
     stop at the second (its peak ZMP excursion is sim.csv's largest |ZMP - reference|

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from zmpwalk.balance.state_estimation import kinematic_noise
 from zmpwalk.footsteps.plan_file import plan_to_dict
 from zmpwalk.pattern import PatternConfig, WalkingPattern
 from zmpwalk.results.units import units_block
@@ -227,6 +228,9 @@ class RunSummary:
     sole_targets: dict[str, Any] | None = None
     """the controller's mappings of the sole targets besides the foot damping: land flat
     and the reach lift (their settings)"""
+    estimator: dict[str, Any] | None = None
+    """the orientation and CoM filters' settings, and the kinematic CoM noise applied
+    with the IMU noise known (``kinematic_noise_applied``)"""
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = to_json_dict(self)
@@ -288,6 +292,13 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
             "land_flat_time": c.land_flat_time,
             "reach_knee": c.reach_knee,
             "unit": "rad, s, share of the start knee bend (0: off)",
+        },
+        estimator={
+            **dataclasses.asdict(c.estimator),
+            "kinematic_noise_applied": kinematic_noise(
+                c.estimator.kinematic_noise, s.sensors.imu_noise, cfg.com_height
+            ),
+            "unit": "Hz, m, m/s^2",
         },
     )
 

@@ -122,6 +122,8 @@ RUN_SUMMARY: dict[str, str] = {
     "recovery.recovery_stands[].t_start": "s: a walking recovery's catching step landed; "
     "the walker stands, the command on hold",
     "recovery.recovery_stands[].t_end": "s: the stand ended (null: standing at the end)",
+    "estimator.kinematic_noise_applied": "m: the kinematic CoM noise the CoM filter used "
+    "(kinematic_noise with the IMU noise)",
 }
 """summary.json's figures of a walk or stand, by dotted path ([] : each list entry)"""
 
