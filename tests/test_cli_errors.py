@@ -694,6 +694,8 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
          "--step-length: footsteps[2] of the generated walk: step width 0.700 m exceeds"),
         (["plan", "--sideways", "--turn", "0.2", "--steps", "4", "--step-length", "0.1"],
          "--turn: a sideways walk keeps its heading: must be 0 with sideways, got 0.2"),
+        (["walk", "--velocity", "0.4,0.2,0.6", "--duration", "6"],
+         "lower --com-height or command a slower --velocity (shorter steps)"),
     ],
 )  # fmt: skip
 def test_an_error_names_the_option_the_user_set(tmp_path, args, words) -> None:
@@ -702,7 +704,8 @@ def test_an_error_names_the_option_the_user_set(tmp_path, args, words) -> None:
     --robot that is no file names --robot; a stand's errors name a stand's options
     (--duration, not the walk's --standing; --dt, not the --qp-sampling-period it lacks),
     a sideways walk's width its --step-length, and a sideways walk refuses a turn it
-    would drop. Each before any stage."""
+    would drop, each before any stage; an online walk the legs cannot follow is advised
+    a slower --velocity (it has no steps to shorten)."""
     result = zmpwalk(*args, "--out", str(tmp_path / "o"))
     assert_refused(result, words)
     assert "zmpwalk: simulation" not in result.stdout + result.stderr
@@ -751,3 +754,36 @@ def test_a_fixed_plan_horizon_that_lets_the_com_run_away_says_so(tmp_path) -> No
     )  # fmt: skip
     assert_refused(result, "N T = 0.3 s, is shorter than the 0.7 s single support", "--qp-horizon")
     assert not (tmp_path / "o").exists()
+
+
+def test_a_com_height_the_straight_legs_do_not_reach_is_refused_up_front(tmp_path) -> None:
+    """The bound is the CoM height with the legs straight, here from MuJoCo (the
+    nominal posture, leg joints at zero: the CoM's height over the higher sole site);
+    above it walks and stands are refused before the pattern, and robot check warns."""
+    import mujoco
+    import yaml
+
+    from zmpwalk.robots import load_robot
+    from zmpwalk.simulation.mujoco_model import build_mujoco
+
+    robot = load_robot("bundled")
+    mj = build_mujoco(robot)
+    data = mujoco.MjData(mj.model)
+    legs = {j for s in ("left", "right") for j in robot.description.leg(s).joints}
+    for i, name in enumerate(robot.joint_names):
+        data.qpos[mj.qpos_of_joint[i]] = 0.0 if name in legs else robot.q_nominal[7 + i]
+    mujoco.mj_forward(mj.model, data)
+    soles = max(data.site_xpos[mj.sole_site[s]][2] for s in ("left", "right"))
+    top = float(data.subtree_com[0][2] - soles)
+    for command in ("walk", "stand"):
+        proc = zmpwalk(command, "--com-height", f"{top + 0.002:.4f}", "--out", str(tmp_path / "o"))
+        assert_refused(proc, f"--com-height: must be below {top:.3f} m")
+        assert "zmpwalk: pattern" not in proc.stderr + proc.stdout
+    assert not (tmp_path / "o").exists()
+    high = yaml.safe_load(Path(robot.description.source).read_text())
+    high["urdf"] = str(robot.description.urdf)
+    high["com_height"] = round(top + 0.01, 3)
+    spec = tmp_path / "high.yaml"
+    spec.write_text(yaml.safe_dump(high))
+    proc = zmpwalk("robot", "check", str(spec))
+    assert f"com_height: {high['com_height']:g} m is not below {top:.3f} m" in proc.stdout

@@ -116,6 +116,20 @@ def check_correction(multibody_correction: bool, source: Source, config: Pattern
         )
 
 
+def check_com_height(com_height: float, robot: RobotModel) -> None:
+    """Refuse a CoM height [m] the robot's straight legs do not reach."""
+    from zmpwalk.kinematics.reach import highest_com
+
+    top = highest_com(robot)
+    if com_height >= top:
+        raise InvalidParameter(
+            "com_height",
+            f"must be below {top:.3f} m, the CoM height of the nominal posture with the legs "
+            f"straight (the legs reach no higher; a walk needs bent knees), got {com_height:g}",
+            owner=PatternConfig,
+        )
+
+
 def plan_run(
     source: Source,
     config: PatternConfig,
@@ -134,6 +148,7 @@ def plan_run(
     dt = config.dt
     if robot is not None:
         check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, False))
+        check_com_height(config.com_height, robot)
     on_stage("pattern")
     online = None
     if isinstance(source, OnlineWalk):

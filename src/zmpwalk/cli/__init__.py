@@ -23,6 +23,7 @@ from zmpwalk.cli.options import COMMAND_LINE, flag_named, flag_of, given
 from zmpwalk.exceptions import (
     InvalidFootstepPlan,
     InvalidParameter,
+    KinematicsError,
     RobotDescriptionError,
     UnstableDesign,
     ZmpwalkError,
@@ -47,6 +48,8 @@ def message_of(err: ZmpwalkError) -> str:
             flag = flag_named(name, err.owner)
             text = re.sub(rf"\b{re.escape(name)}\b", flag, text) if flag else text
         return text
+    if isinstance(err, KinematicsError) and ctx is not None:
+        return _steps_advice(text, ctx.info_name)
     if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
         return text  # (a sweep spec's key: spec_key, not a flag of the same name)
     if isinstance(err, MemoryLimit) and err.field == "run":  # the options that size the run
@@ -82,6 +85,18 @@ RUN_SIZE = (
     "commands", "dt",
 )  # fmt: skip
 """the options that set how many samples a run has (named by a memory refusal)"""
+
+
+def _steps_advice(text: str, command: str | None) -> str:
+    """A kinematics error's advice in the running command's terms: a stand has no steps
+    to shorten, an online walk shortens them by a slower command."""
+    if command == "stand":
+        return text.replace(" or shorten the steps", "").replace("shorten the steps or ", "")
+    for dest in ("velocity", "commands"):
+        if given(dest):
+            slower = f"command a slower {COMMAND_LINE.write(dest)} (shorter steps)"
+            return text.replace("shorten the steps", slower)
+    return text
 
 
 def _has_option(flag: str) -> bool:

@@ -76,3 +76,20 @@ class LegReach:
                 p[2] += dz
                 out[side] = SoleTarget(p, t.rotation, t.linear_velocity, t.angular_velocity)
         return out
+
+
+def highest_com(robot: RobotModel) -> float:
+    """The highest CoM above the soles [m] the legs reach: the nominal posture with both
+    legs straight (their joints at zero, the configuration their reach is measured
+    in), the base raised so the soles keep their height. A walk needs bent knees, so
+    the practical height is lower still."""
+    m = robot.model
+    q = robot.q_nominal.copy()
+    for side in SIDES:
+        for name in robot.description.leg(side).joints:
+            q[m.joints[m.getJointId(name)].idx_q] = 0.0
+    data = m.createData()
+    pin.centerOfMass(m, data, q)
+    pin.framesForwardKinematics(m, data, q)
+    soles = [data.oMf[robot.sole_frame_ids[s]].translation[2] for s in SIDES]
+    return float(data.com[0][2] - max(soles))

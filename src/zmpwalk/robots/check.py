@@ -85,11 +85,19 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
         leg = desc.leg(side)
         if len(leg.joints) != 6:
             warnings.append(f"limbs.{leg.name}: {len(leg.joints)} joints; a leg needs six")
+    from zmpwalk.kinematics.reach import highest_com  # (kinematics builds on robots)
+
+    highest = highest_com(robot)
+    if desc.com_height >= highest:
+        warnings.append(
+            f"com_height: {desc.com_height:g} m is not below {highest:.3f} m, the CoM height "
+            "with the legs straight: walks and stands are refused"
+        )
     lines = [
         f"robot {desc.name} ({desc.urdf})",
         f"mass {robot.mass:.2f} kg, height {top - ground:.3f} m (nominal posture, soles to top)",
-        f"CoM height {float(robot.com[2]) - ground:.3f} m in the nominal posture; "
-        f"walking com_height {desc.com_height:g} m",
+        f"CoM height {float(robot.com[2]) - ground:.3f} m in the nominal posture, "
+        f"{highest:.3f} m with the legs straight; walking com_height {desc.com_height:g} m",
         f"hip width {hip_width:.3f} m (first leg joints), sole {desc.soles['left'].shape.length:g} x "
         f"{desc.soles['left'].shape.width:g} m",
         "settings (derived when not in the file):",
