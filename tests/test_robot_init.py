@@ -313,6 +313,39 @@ def test_check_reports_measures_and_warnings(tmp_path: Path) -> None:
                for w in warned.warnings)  # fmt: skip
 
 
+def test_check_warns_of_a_missing_mesh_and_a_foot_that_cannot_touch(tmp_path: Path) -> None:
+    """The head's collision a mesh no package holds (a stand then failed in the
+    simulation stage), the left foot without collision geometry (it fell through)."""
+
+    def broken(root: ET.Element) -> None:
+        for link in root.iter("link"):
+            if link.get("name") == "head":
+                geom = link.find("collision/geometry")
+                assert geom is not None
+                geom.clear()
+                ET.SubElement(geom, "mesh", filename="package://nopkg/meshes/head.stl")
+            if link.get("name") == "left_foot":
+                link.remove(link.find("collision"))  # type: ignore[arg-type]
+
+    report = check_robot(_description(tmp_path, _edited_urdf(tmp_path, broken)))
+    assert any(
+        w.startswith("urdf: link 'head' collision mesh package://nopkg/meshes/head.stl: ")
+        and "nopkg" in w
+        for w in report.warnings
+    ), report.warnings
+    assert any(w.startswith("soles.left: no collision geometry") for w in report.warnings)
+    assert not any(w.startswith("soles.right") for w in report.warnings)
+    # a walk or stand refuses the missing mesh before its first stage
+    from zmpwalk.footsteps import standing
+    from zmpwalk.pipeline import RunSettings, simulate_run
+
+    robot = RobotModel(load_description(_description(tmp_path, tmp_path / "robot.urdf")))
+    stages: list[str] = []
+    with pytest.raises(RobotDescriptionError, match=r"head\.stl"):
+        simulate_run(standing(0.2, 1.0), RunSettings(video=False), robot, stages.append)
+    assert stages == []
+
+
 def test_init_asks_for_what_it_cannot_decide(tmp_path: Path) -> None:
     """A leg of five joints: the file asks for six, says so, and does not load."""
 

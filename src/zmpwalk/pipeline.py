@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from zmpwalk.balance.controller import ControllerConfig
@@ -114,6 +115,18 @@ def check_correction(multibody_correction: bool, source: Source, config: Pattern
             "not the walking QP's",
             owner=RunSettings,
         )
+
+
+def check_meshes(robot: RobotModel) -> None:
+    """Refuse a robot whose URDF names a mesh that is not there (MuJoCo needs them all)."""
+    from zmpwalk.exceptions import RobotDescriptionError
+    from zmpwalk.robots.meshes import missing_meshes
+
+    d = robot.description
+    missing = missing_meshes(Path(d.urdf), d.package_dirs)
+    if missing:
+        more = f" (and {len(missing) - 1} more: robot check lists them)" if len(missing) > 1 else ""
+        raise RobotDescriptionError(f"robot: urdf: {missing[0]}{more}")
 
 
 def check_com_height(com_height: float, robot: RobotModel) -> None:
@@ -291,6 +304,7 @@ def simulate_run(
     )
     dt = settings.pattern.dt
     check_memory(MemoryUse.run(_samples(source, dt), dt, robot.model.nv, True))
+    check_meshes(robot)
     live = _live_walker(source, settings)  # (built first: its settings refused before any stage)
     planned = plan_run(source, settings.pattern, robot, settings.multibody_correction, on_stage)
     from zmpwalk.simulation.closed_loop import simulate

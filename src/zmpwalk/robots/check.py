@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from zmpwalk.constants import SIDES
 from zmpwalk.robots.description import SETTINGS, load_description
-from zmpwalk.robots.meshes import link_collision_points
+from zmpwalk.robots.meshes import link_collision_points, missing_meshes
 from zmpwalk.robots.model import RobotModel
 
 NEAR_LIMIT = 0.02
@@ -85,6 +85,15 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
         leg = desc.leg(side)
         if len(leg.joints) != 6:
             warnings.append(f"limbs.{leg.name}: {len(leg.joints)} joints; a leg needs six")
+    for missing in missing_meshes(desc.urdf, desc.package_dirs):
+        warnings.append(f"urdf: {missing} (walks and stands refuse the robot)")
+    for side in SIDES:
+        foot = m.frames[m.frames[robot.sole_frame_ids[side]].parentFrame].name
+        if not any(m.frames[i].name in points for i in _frames_on(m, robot.sole_frame_ids[side])):
+            warnings.append(
+                f"soles.{side}: no collision geometry on the sole's link {foot!r}: in MuJoCo "
+                "the foot would not touch the floor"
+            )
     from zmpwalk.kinematics.reach import highest_com  # (kinematics builds on robots)
 
     highest = highest_com(robot)
@@ -151,3 +160,11 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
         float(robot.com[2]) - ground,
         hip_width,
     )
+
+
+def _frames_on(m: pin.Model, frame_id: int) -> list[int]:
+    """The body frames on the same joint as frame ``frame_id`` (the links it moves with)."""
+    joint = m.frames[frame_id].parentJoint
+    return [
+        i for i, f in enumerate(m.frames) if f.parentJoint == joint and f.type == pin.FrameType.BODY
+    ]

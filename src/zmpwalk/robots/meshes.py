@@ -112,6 +112,24 @@ def _geometry_points(
     return None
 
 
+def missing_meshes(urdf: Path, package_dirs: Sequence[Path] = ()) -> list[str]:
+    """Each mesh the URDF names (visual and collision) that does not resolve to a file,
+    as 'link <name> <kind> mesh <filename>: <why>'."""
+    out = []
+    for link in ET.parse(urdf).getroot().iter("link"):
+        for kind in ("visual", "collision"):
+            for mesh in link.findall(f"{kind}/geometry/mesh"):
+                uri = mesh.get("filename") or ""
+                try:
+                    path = resolve_uri(uri, urdf, package_dirs)
+                    why = "" if path.is_file() else f"{path} is not a file"
+                except RobotDescriptionError as err:
+                    why = str(err).removeprefix("urdf: ")
+                if why:
+                    out.append(f"link {link.get('name')!r} {kind} mesh {uri}: {why}")
+    return out
+
+
 def link_collision_points(urdf: Path, package_dirs: Sequence[Path] = ()) -> dict[str, np.ndarray]:
     """Collision geometry of each link as points (n, 3) in the link's frame [m]."""
     root = ET.parse(urdf).getroot()
