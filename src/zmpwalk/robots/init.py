@@ -50,6 +50,7 @@ from zmpwalk.robots.description import (
 )
 from zmpwalk.robots.meshes import link_collision_points
 from zmpwalk.robots.model import ROOT_JOINT
+from zmpwalk.robots.urdf_file import check_urdf_file
 
 FOOTPRINT_DEPTH = 0.005
 """[m] collision points this close above a foot's lowest one form its footprint"""
@@ -278,6 +279,12 @@ def init_description(
     if not path.is_file():
         raise RobotDescriptionError(f"urdf: {path} is not a file")
     dirs = tuple(Path(p).resolve() for p in package_dirs)
+    if path.suffix.lower() in (".yaml", ".yml"):
+        raise RobotDescriptionError(
+            f"urdf: {path} is a YAML file; robot init reads a URDF (robot check reads a "
+            "description)"
+        )
+    check_urdf_file(path)
     try:
         m = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
     except (RuntimeError, ValueError) as err:

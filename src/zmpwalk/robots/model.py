@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from zmpwalk.exceptions import RobotDescriptionError
 from zmpwalk.robots.description import Limb, RobotDescription, Sole
+from zmpwalk.robots.urdf_file import check_urdf_file
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,7 @@ class RobotModel:
 
     def __init__(self, description: RobotDescription) -> None:
         self.description = description
+        check_urdf_file(Path(description.urdf))
         try:
             self.model = pin.buildModelFromUrdf(str(description.urdf), pin.JointModelFreeFlyer())
         except (RuntimeError, ValueError) as err:
