@@ -162,3 +162,25 @@ def test_the_replay_shows_the_simulated_robot_and_soles(pushed_stand: Path, tmp_
         old = RecordedRun(tmp_path)
         assert not old.simulated_pose
         np.testing.assert_allclose(old.frame_at(rows[k, 0]).q[:7], plan[-1, 1:8], atol=1e-9)
+
+
+def test_a_report_whose_robot_moved_says_so_in_one_note_line(tmp_path: Path, run_dir: Path) -> None:
+    """The run's description gone: the report is written without the robot, and the
+    command line says so in a note, not a Python warning with its source line."""
+    import shutil
+
+    from click.testing import CliRunner
+
+    from zmpwalk.cli import app
+
+    shutil.copytree(run_dir, tmp_path / "run")
+    path = tmp_path / "run" / "summary.json"
+    summary = json.loads(path.read_text())
+    summary["robot"]["description"] = str(tmp_path / "gone" / "robot.yaml")
+    path.write_text(json.dumps(summary))
+    result = CliRunner().invoke(app, ["report", str(tmp_path / "run")])
+    assert result.exit_code == 0, result.output
+    notes = [line for line in result.output.splitlines() if "note:" in line]
+    assert len(notes) == 1 and "replaying without the robot" in notes[0]
+    assert "UserWarning" not in result.output and "warnings.warn" not in result.output
+    assert (tmp_path / "run" / "report.html").is_file()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -375,7 +376,8 @@ def view(run_dir: Path, port: int, host: str, no_browser: bool) -> None:
         raise ZmpwalkError(
             f"view: needs the viewer extra ({err.name} is missing): pip install 'zmpwalk[viewer]'"
         ) from None
-    viewer = serve_replay(run_dir, port=port, host=host, open_browser=not no_browser)
+    with _reading(run_dir):
+        viewer = serve_replay(run_dir, port=port, host=host, open_browser=not no_browser)
     click.echo(f"viewer at {viewer.url} (Ctrl-C to stop)")
     viewer.wait()
 
@@ -435,15 +437,21 @@ def _summary_gap(summary: dict[str, Any]) -> str:
 @contextlib.contextmanager
 def _reading(run_dir: Path) -> Iterator[None]:
     """A summary.json without an entry the figures read is a damaged run folder: one line
-    (a CSV's missing column or bad cell is a ResultFileError of its own)."""
+    (a CSV's missing column or bad cell is a ResultFileError of its own); what the
+    library warns of while reading (a robot it cannot load) is a note line."""
     from zmpwalk.exceptions import ResultFileError
 
-    try:
-        yield
-    except KeyError as err:
-        raise ResultFileError(
-            f"{run_dir}/summary.json: no {err} entry (not a whole zmpwalk summary)"
-        ) from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield
+        except KeyError as err:
+            raise ResultFileError(
+                f"{run_dir}/summary.json: no {err} entry (not a whole zmpwalk summary)"
+            ) from None
+        finally:
+            for w in caught:
+                click.echo(f"  note: {w.message}", err=True)
 
 
 @click.group()
