@@ -687,6 +687,7 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
         (["stand", "--step-width", "0.05"],
          "--step-width: must lie in [0.12, 0.45] m (step limits, sole), got 0.05"),
         (["walk", "--robot", "nosuch"], "--robot: nosuch is not a file"),
+        (["walk", "--robot", ""], "--robot: empty; give a description YAML or one of"),
         (["stand", "--duration", "inf"], "--duration: must be finite and > 0 [s], got inf"),
         (["stand", "--duration", "1", "--dt", "0.003"],
          "--dt: must divide the recovery steps' MPC sampling_period into whole ticks"),
@@ -787,3 +788,65 @@ def test_a_com_height_the_straight_legs_do_not_reach_is_refused_up_front(tmp_pat
     spec.write_text(yaml.safe_dump(high))
     proc = zmpwalk("robot", "check", str(spec))
     assert f"com_height: {high['com_height']:g} m is not below {top:.3f} m" in proc.stdout
+
+
+def test_robot_init_refuses_a_file_that_is_no_urdf_in_one_line(tmp_path) -> None:
+    """urdfdom printed its own two lines before the error on a file that is not XML."""
+    broken = tmp_path / "broken.urdf"
+    broken.write_text('<robot name="x">\n<link name="a">\n</robot>\n')
+    sdf = tmp_path / "model.urdf"
+    sdf.write_text('<?xml version="1.0"?>\n<sdf version="1.6"></sdf>\n')
+    yaml_file = tmp_path / "robot.yaml"
+    yaml_file.write_text("urdf: robot.urdf\n")
+    for path, words in (
+        (broken, "is not valid XML (line 3, column 3)"),
+        (sdf, "its root element is <sdf>, not <robot>"),
+        (yaml_file, "is a YAML file; robot init reads a URDF"),
+    ):
+        proc = zmpwalk("robot", "init", str(path), "--out", str(tmp_path / "out.yaml"))
+        assert_refused(proc, words)
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert not (tmp_path / "out.yaml").exists()
+
+
+def test_a_command_file_that_starts_after_the_walk_is_refused(tmp_path) -> None:
+    """Every row at or after --duration: the walk stood in silence, exit 0."""
+    late = tmp_path / "late.csv"
+    late.write_text("t,vx,vy,wz\n20,0.2,0,0\n")
+    proc = zmpwalk(
+        "walk", "--commands", str(late), "--duration", "10", "--out", str(tmp_path / "o")
+    )
+    assert_refused(proc, "--commands: the first command starts at t = 20 s", "duration = 10 s")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_key_given_twice_in_a_users_yaml_is_refused(tmp_path) -> None:
+    """PyYAML keeps the last of two equal keys; a sweep spec's second options: block,
+    a footstep file's second timing: or a description's second com_height: was taken
+    in silence."""
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("run: stand\noptions: {duration: 1}\nruns: 2\noptions: {duration: 2}\n")
+    plan = tmp_path / "plan.yaml"
+    plan.write_text(
+        "footsteps:\n  - {x: 0, y: 0.1, side: left}\n  - {x: 0, y: -0.1, side: right}\n"
+        "timing: {single_support: 0.7}\ntiming: {single_support: 0.9}\n"
+    )
+    robot = tmp_path / "robot.yaml"
+    from zmpwalk.robots import BUNDLED
+
+    text = BUNDLED.read_text().replace(
+        "urdf: humanoid.urdf", f"urdf: {BUNDLED.parent}/humanoid.urdf"
+    )
+    robot.write_text(text + "\ncom_height: 0.6\n")
+    for args, words in (
+        (
+            ["sweep", str(spec), "--out", str(tmp_path / "s")],
+            "line 4, column 1: key 'options' given twice",
+        ),
+        (
+            ["plan", "--footsteps", str(plan), "--out", str(tmp_path / "p")],
+            "key 'timing' given twice",
+        ),
+        (["robot", "check", str(robot)], "key 'com_height' given twice in one mapping"),
+    ):
+        assert_refused(zmpwalk(*args), words)

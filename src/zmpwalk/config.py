@@ -25,6 +25,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import yaml
+
 from zmpwalk.exceptions import InvalidParameter
 
 META_KEY = "zmpwalk"
@@ -189,6 +191,38 @@ class Config:
 
 
 _YAML11_EXPONENT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
+class _UniqueKeys(yaml.SafeLoader):
+    """PyYAML's safe loader refusing a key given twice in one mapping."""
+
+
+def _mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> Any:
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":  # '<<: *anchor', merged below
+            continue
+        key = loader.construct_object(key_node)
+        try:
+            first = seen.setdefault(key, key_node.start_mark.line)
+        except TypeError:  # an unhashable key: the safe loader's own error follows
+            break
+        if first != key_node.start_mark.line:
+            raise yaml.constructor.ConstructorError(
+                None, None,
+                f"key {key!r} given twice in one mapping (first at line {first + 1})",
+                key_node.start_mark,
+            )  # fmt: skip
+    return loader.construct_mapping(node)
+
+
+_UniqueKeys.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+
+
+def load_yaml(text: str) -> Any:
+    """A user's YAML as data: PyYAML's safe loader (no tags that build objects), and a key
+    given twice in one mapping refused (``yaml.YAMLError``; it kept the last silently)."""
+    return yaml.load(text, Loader=_UniqueKeys)  # a SafeLoader: data only
 
 
 def yaml_problem(err: Exception) -> str:

@@ -24,12 +24,14 @@ from zmpwalk.exceptions import (
     InvalidFootstepPlan,
     InvalidParameter,
     KinematicsError,
+    PlanFileError,
     RobotDescriptionError,
     UnstableDesign,
     ZmpwalkError,
 )
 from zmpwalk.footsteps import StepTiming
 from zmpwalk.memory import MemoryLimit
+from zmpwalk.online.errors import CommandFileError
 from zmpwalk.sweep.command import sweep as sweep_command
 
 __all__ = ["app", "main"]
@@ -50,6 +52,10 @@ def message_of(err: ZmpwalkError) -> str:
         return text
     if isinstance(err, KinematicsError) and ctx is not None:
         return _steps_advice(text, ctx.info_name)
+    if isinstance(err, PlanFileError):  # the file an option gave: that option first
+        dest = "commands" if isinstance(err, CommandFileError) else "footsteps"
+        if given(dest):
+            return f"{COMMAND_LINE.write(dest)}: {text.removeprefix('footsteps file: ')}"
     if not isinstance(err, InvalidParameter) or getattr(err, "spec_key", False):
         return text  # (a sweep spec's key: spec_key, not a flag of the same name)
     if isinstance(err, MemoryLimit) and err.field == "run":  # the options that size the run

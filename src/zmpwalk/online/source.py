@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from zmpwalk.config import Config, param
+from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.footsteps.footstep import FootstepPlan, StepTiming
 from zmpwalk.online.commands import Command, CommandSchedule
 from zmpwalk.online.config import FixedPlanConfig, QpMpcConfig, RecoveryConfig, check_horizon
@@ -73,6 +74,13 @@ class OnlineWalk(Config):
         check_horizon(
             self.qp.horizon, self.qp.sampling_period, self.timing.step_period, QpMpcConfig
         )
+        first = self.commands.rows[0].t
+        if first >= self.duration:
+            raise InvalidParameter(
+                "commands",
+                f"the first command starts at t = {first:g} s, not before the walk's "
+                f"duration = {self.duration:g} s: the walk would only stand",
+            )
 
     def n_samples(self, dt: float) -> int:
         """Samples of the walk at period ``dt`` [s]."""

@@ -44,7 +44,7 @@ from typing import Any, Literal
 
 import yaml
 
-from zmpwalk.config import yaml_number, yaml_problem
+from zmpwalk.config import load_yaml, yaml_number, yaml_problem
 from zmpwalk.exceptions import InvalidParameter, RobotDescriptionError
 from zmpwalk.footsteps.footstep import SoleShape, StepLimits
 
@@ -215,6 +215,10 @@ def _require(data: dict[str, Any], key: str, kind: type, where: str) -> Any:
 
 def load_description(path: str | Path) -> RobotDescription:
     """Load a description file, or a named robot ('bundled', 'talos')."""
+    if not str(path).strip():
+        raise RobotDescriptionError(
+            f"robot: empty; give a description YAML or one of {sorted(NAMED)}"
+        )
     p = NAMED.get(str(path), Path(path))
     if p.suffix.lower() == ".urdf":
         raise RobotDescriptionError(
@@ -227,7 +231,7 @@ def load_description(path: str | Path) -> RobotDescription:
             f"robot: {p} is not a file; give a description YAML or one of {sorted(NAMED)}"
         )
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+        data = load_yaml(p.read_text(encoding="utf-8"))
     except UnicodeDecodeError as err:
         raise RobotDescriptionError(
             f"robot: {p} is not a UTF-8 text file (byte {err.start}); give a description YAML"

@@ -1,6 +1,6 @@
 """A sweep spec: which run, its fixed options, what varies and how, how many runs, the seed.
 
-A spec is data (YAML read with ``yaml.safe_load``)::
+A spec is data (YAML read with PyYAML's safe loader, ``config.load_yaml``)::
 
     run: walk                  # or stand
     options: {steps: 4}        # any option of the run, fixed for every run
@@ -33,7 +33,7 @@ import yaml
 
 from zmpwalk.cli import settings as cli_settings
 from zmpwalk.cli.options import SetBy
-from zmpwalk.config import yaml_problem
+from zmpwalk.config import load_yaml, yaml_problem
 from zmpwalk.exceptions import InvalidParameter
 from zmpwalk.robots.description import RobotDescription, load_description
 from zmpwalk.sweep.parameters import (
@@ -227,7 +227,7 @@ def load_spec(path: str | Path) -> SweepSpec:
     except OSError as err:
         raise SpecError("spec", f"cannot read {p} ({err.strerror or err})") from None
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as err:
         raise SpecError("spec", f"{p} is not valid YAML ({yaml_problem(err)})") from None
     return parse_spec(data)
