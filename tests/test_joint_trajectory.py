@@ -113,7 +113,11 @@ def test_plan_with_robot_writes_joints(tmp_path, bundled) -> None:
     ("args", "match"),
     [
         (["--robot", "nosuchrobot"], "not a file"),
-        (["--robot", "bundled", "--com-height", "0.85"], "cannot follow"),
+        (["--robot", "bundled", "--com-height", "0.85"], "--com-height: must be below"),
+        (
+            ["--robot", "bundled", "--com-height", "0.72"],
+            "cannot follow",
+        ),  # reached, knees straight
     ],
 )
 def test_robot_errors_exit_2_without_files(tmp_path, args, match) -> None:
