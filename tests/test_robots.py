@@ -111,9 +111,18 @@ def test_both_soles_on_one_frame_are_refused(tmp_path) -> None:
 
 
 def test_urdf_that_does_not_parse(tmp_path) -> None:
+    """Not XML: named with its line and column; XML pinocchio cannot build (a joint
+    whose parent link is missing): pinocchio's reason."""
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'></robot>")
     path = _write_description(tmp_path, urdf=str(bad))
+    with pytest.raises(RobotDescriptionError, match=r"is not valid XML \(line 1, column 34\)"):
+        RobotModel(load_description(path))
+    bad.write_text(
+        "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='nope'/>"
+        "<child link='a'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' "
+        "velocity='1'/></joint></robot>"
+    )
     with pytest.raises(RobotDescriptionError, match="does not parse"):
         RobotModel(load_description(path))
 
