@@ -688,6 +688,8 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
          "--step-width: must lie in [0.12, 0.45] m (step limits, sole), got 0.05"),
         (["walk", "--robot", "nosuch"], "--robot: nosuch is not a file"),
         (["walk", "--robot", ""], "--robot: empty; give a description YAML or one of"),
+        (["stand", "--push-duration", "0.2"],
+         "--push-duration: sets each push's duration: add a push (--push-time"),
         (["stand", "--duration", "inf"], "--duration: must be finite and > 0 [s], got inf"),
         (["stand", "--duration", "1", "--dt", "0.003"],
          "--dt: must divide the recovery steps' MPC sampling_period into whole ticks"),
@@ -850,3 +852,13 @@ def test_a_key_given_twice_in_a_users_yaml_is_refused(tmp_path) -> None:
         (["robot", "check", str(robot)], "key 'com_height' given twice in one mapping"),
     ):
         assert_refused(zmpwalk(*args), words)
+
+
+def test_stand_help_calls_its_own_options_the_stands() -> None:
+    """--duration and --step-width of a stand were listed under "Walk options"."""
+    proc = zmpwalk("stand", "--help")
+    assert proc.returncode == 0
+    lines = proc.stdout.splitlines()
+    assert "Stand options:" in lines and "Walk options:" not in lines
+    section = lines[lines.index("Stand options:") + 1 :]
+    assert any(line.strip().startswith("--duration") for line in section[:6])

@@ -46,7 +46,8 @@ class GroupedCommand(click.Command):
                 groups.setdefault(getattr(p, "group", "other"), []).append(record)
         order = {g: i for i, g in enumerate(GROUPS)}
         for group in sorted(groups, key=lambda g: order.get(g, len(order))):
-            with formatter.section(f"{group.capitalize()} options"):
+            title = "stand" if group == "walk" and ctx.info_name == "stand" else group
+            with formatter.section(f"{title.capitalize()} options"):
                 formatter.write_dl(groups[group])
 
 

@@ -330,6 +330,11 @@ def pushes(values: Values) -> tuple[Push, ...]:
         values["push_direction"],
     )
     n = max(len(times), len(impulses), len(directions))
+    if n == 0 and given("push_duration"):
+        raise InvalidParameter(
+            "duration", "sets each push's duration: add a push (--push-time, --push-impulse, "
+            "--push-direction) or drop --push-duration", owner=Push,
+        )  # fmt: skip
     for name, listed in (("time", times), ("impulse", impulses), ("direction", directions)):
         if len(listed) != n:
             raise InvalidParameter(
