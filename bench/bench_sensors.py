@@ -6,7 +6,9 @@ ticks with the F/T ZMP inside the support polygon. ``stand``: a 5 s stand with
 recovery steps on (the default) under IMU noise, over four noise seeds: the
 recovery steps the noise alone set off (no push) and falls. ``online``: the same for
 a 6 s online walk at 0.2 m/s.
-Run by hand: ``.venv/bin/python bench/bench_sensors.py [walk] [stand] [online]``
+``factor=F``: the stands and walks with the kinematic CoM noise's IMU factor F
+(``state_estimation.IMU_TILT_FACTOR``, default 2; 0: 3 mm whatever the IMU).
+Run by hand: ``.venv/bin/python bench/bench_sensors.py [walk] [stand] [online] [factor=F]``
 (about three minutes on one core).
 """
 
@@ -78,6 +80,11 @@ def unpushed(robot, cfg: PatternConfig, source, label: str) -> None:
 
 
 def main(args: list[str]) -> None:
+    from zmpwalk.balance import state_estimation
+
+    for a in [a for a in args if a.startswith("factor=")]:
+        state_estimation.IMU_TILT_FACTOR = float(a.split("=", 1)[1])
+        args.remove(a)
     robot = load_robot("bundled")
     d = robot.description
     cfg = PatternConfig(com_height=d.com_height, sole=d.soles["left"].shape)

@@ -213,3 +213,23 @@ def test_orientation_crossover_beyond_one_tick_correction_is_refused() -> None:
     with pytest.raises(InvalidParameter, match="orientation_crossover") as info:
         OrientationFilter(1.01 * bound, DT)
     assert f"{bound:.3g} Hz" in str(info.value)
+
+
+def test_the_start_ends_without_a_gyro_and_within_its_time_at_a_low_crossover() -> None:
+    """Without a gyro the readings pass as they are and nothing settles (the controller
+    would withhold its estimate for the whole run); at 0.05 Hz the running mean would
+    last 3.2 s, it stops after START_TIME."""
+    from zmpwalk.balance.state_estimation import START_TIME
+
+    f = OrientationFilter(2.0, DT)
+    R = pin.exp3(np.array([0.1, 0.0, 0.0]))
+    for _ in range(5):
+        np.testing.assert_array_equal(f.update(R, None), R)
+        assert not f.settling
+    slow = OrientationFilter(0.05, DT)
+    ticks = 0
+    slow.update(np.eye(3), np.zeros(3))
+    while slow.settling:
+        slow.update(np.eye(3), np.zeros(3))
+        ticks += 1
+    assert ticks * DT == pytest.approx(START_TIME - DT, abs=DT)

@@ -190,6 +190,8 @@ class BalanceController:
         est = self.config.estimator
         self.orientation = OrientationFilter(est.orientation_crossover, dt)
         noise = kinematic_noise(est.kinematic_noise, imu_noise, self.z_c)
+        self.kinematic_noise = noise if est.com_filter else None
+        """[m] the kinematic CoM noise the CoM filter weighs by (None: no filter)"""
         self.com_filter = (
             CoMKalman(dt, self.z_c, source.gravity, noise, est.force_noise)
             if est.com_filter

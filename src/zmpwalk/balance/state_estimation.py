@@ -193,6 +193,9 @@ class EstimatorConfig(Config):
     )  # fmt: skip
 
 
+START_TIME = 0.1
+"""[s] the longest the orientation filter's start runs as a mean of its readings"""
+
 IMU_TILT_FACTOR = 2.0
 """the kinematic CoM's noise from the IMU: this many times z_c by its orientation noise
 (the filtered orientation's error is slow, not the white noise the CoM filter models;
@@ -224,30 +227,34 @@ class OrientationFilter:
         self.dt = dt
         self.R: np.ndarray | None = None
         self.n = 0
-        """readings taken since the first"""
+        """readings filtered since the first"""
+        self._filtering = False
 
     def update(self, R_meas: np.ndarray, gyro: np.ndarray | None) -> np.ndarray:
         """Advance one tick with the reading ``R_meas`` (3, 3) and the IMU-frame rate [rad/s].
 
         The gain starts at 1 / (n + 1) for the n-th reading after the first, the running
-        mean of the readings carried by the gyro, until it falls to k dt: the start
-        rests on all the readings so far, not on the first one alone.
+        mean of the readings carried by the gyro, until it falls to k dt or
+        ``START_TIME`` has passed: the start rests on all the readings so far, not on
+        the first one alone. Without a gyro (or crossover 0) the reading passes as is.
         """
         if self.k <= 0.0 or gyro is None:
-            self.R = R_meas
+            self.R, self._filtering = R_meas, False
             return R_meas
-        if self.R is None:
-            self.R = R_meas.copy()
+        if self.R is None or not self._filtering:
+            self.R, self.n, self._filtering = R_meas.copy(), 0, True
             return self.R
         self.n += 1
-        k = max(self.k, 1.0 / ((self.n + 1) * self.dt))
+        k = 1.0 / ((self.n + 1) * self.dt) if self.settling else self.k
         self.R = orientation_step(self.R, R_meas, gyro, k, self.dt)
         return self.R
 
     @property
     def settling(self) -> bool:
-        """Whether the start's running mean is still under way (gain above k)."""
-        return self.k > 0.0 and (self.n + 1) * self.dt * self.k < 1.0
+        """Whether the start's running mean is under way (its gain still above k, for at
+        most ``START_TIME``); never when the readings pass unfiltered."""
+        t = (self.n + 1) * self.dt
+        return self._filtering and t * self.k < 1.0 and t < START_TIME
 
 
 class CoMKalman:

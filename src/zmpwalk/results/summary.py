@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from zmpwalk.balance.state_estimation import kinematic_noise
 from zmpwalk.footsteps.plan_file import plan_to_dict
 from zmpwalk.pattern import PatternConfig, WalkingPattern
 from zmpwalk.results.units import units_block
@@ -295,9 +294,7 @@ def run_summary(run: Any, robot: Any, command: str) -> RunSummary:
         },
         estimator={
             **dataclasses.asdict(c.estimator),
-            "kinematic_noise_applied": kinematic_noise(
-                c.estimator.kinematic_noise, s.sensors.imu_noise, cfg.com_height
-            ),
+            "kinematic_noise_applied": run.log.kinematic_noise,
             "unit": "Hz, m, m/s^2",
         },
     )

@@ -316,6 +316,7 @@ def simulate_source(
         pushes=tuple(pushes),
         sensors=loop.sensor_config,
         gains=loop.controller.stabilizer.gains,
+        kinematic_noise=loop.controller.kinematic_noise,
         soles=soles,
         **arrays,
     )

@@ -112,6 +112,8 @@ class SimulationLog:
     fall under way, counted in ``fell`` (``fall_time`` the run's last tick)"""
     joints: np.ndarray | None = None
     """MuJoCo's joint angles [rad], (K, n) in the order of ``RobotModel.joint_names``"""
+    kinematic_noise: float | None = None
+    """[m] the kinematic CoM noise the CoM filter weighed by (None: no CoM filter)"""
 
     @property
     def final_tilt(self) -> float:
