@@ -266,7 +266,7 @@ class RecoveryConfig(Config):
     )  # fmt: skip
 
     def check(self) -> None:
-        if self.step_threshold < self.feedback_threshold:
+        if self.stepping and self.step_threshold < self.feedback_threshold:
             raise InvalidParameter(
                 "step_threshold",
                 f"must be >= feedback_threshold = {self.feedback_threshold:g} m (a step "

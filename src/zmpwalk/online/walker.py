@@ -435,7 +435,8 @@ class OnlineWalker:
 
     def set_state(self, state: CoMState) -> None:
         """Replace the CoM state (a measurement); the next replan starts from it."""
-        _check_state(state)
+        if state is not self._estimate:  # (observe checked the estimate)
+            _check_state(state)
         self._x[0] = np.asarray(state.position, dtype=float)[:2]
         self._x[1] = np.asarray(state.velocity, dtype=float)[:2]
         if state.acceleration is not None:
@@ -964,8 +965,11 @@ def _check_state(state: CoMState) -> None:
         value = getattr(state, name)
         if value is None and name == "acceleration":
             continue
-        xy = np.asarray(value, dtype=float).reshape(-1)[:2]
-        if xy.shape != (2,) or not np.isfinite(xy).all():
+        try:
+            ok = math.isfinite(value[0]) and math.isfinite(value[1])
+        except (TypeError, IndexError):
+            ok = False
+        if not ok:
             raise InvalidParameter(
                 f"state.{name}",
                 f"must hold finite x, y in world [{unit}], got {np.asarray(value).tolist()!r}",
