@@ -141,3 +141,15 @@ def test_talos_description_loads(talos: RobotModel) -> None:
     sole = talos.frame_pose(talos.sole_frame_ids["left"])[0]
     assert talos.com[2] - sole[2] == pytest.approx(talos.description.com_height, abs=0.01)
     assert repr(load_robot("bundled")).startswith("RobotModel('zmpwalk_humanoid'")
+
+
+def test_a_urdf_in_an_xml_namespace_is_a_urdf(tmp_path) -> None:
+    """<robot xmlns="..."> (Drake's files): pinocchio builds it, the XML check lets it by."""
+    from zmpwalk.robots import BUNDLED
+
+    urdf = (BUNDLED.parent / "humanoid.urdf").read_text()
+    spaced = urdf.replace("<robot ", '<robot xmlns="http://drake.mit.edu" ', 1)
+    assert spaced != urdf
+    (tmp_path / "ns.urdf").write_text(spaced)
+    path = _write_description(tmp_path, urdf=str(tmp_path / "ns.urdf"))
+    assert RobotModel(load_description(path)).model.nq == 26

@@ -204,24 +204,35 @@ def _mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> Any:
             continue
         key = loader.construct_object(key_node)
         try:
-            first = seen.setdefault(key, key_node.start_mark.line)
+            first = seen.get(key)
         except TypeError:  # an unhashable key: the safe loader's own error follows
             break
-        if first != key_node.start_mark.line:
+        if first is not None:
             raise yaml.constructor.ConstructorError(
                 None, None,
                 f"key {key!r} given twice in one mapping (first at line {first + 1})",
                 key_node.start_mark,
             )  # fmt: skip
+        seen[key] = key_node.start_mark.line
     return loader.construct_mapping(node)
 
 
 _UniqueKeys.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
 
 
+def unique_pairs(pairs: list[tuple[Any, Any]]) -> dict[Any, Any]:
+    """``json.loads``'s object_pairs_hook refusing a key given twice (``ValueError``)."""
+    out: dict[Any, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"key {key!r} given twice in one object")
+        out[key] = value
+    return out
+
+
 def load_yaml(text: str) -> Any:
     """A user's YAML as data: PyYAML's safe loader (no tags that build objects), and a key
-    given twice in one mapping refused (``yaml.YAMLError``; it kept the last silently)."""
+    given twice in one mapping refused (``yaml.YAMLError`` naming its line)."""
     return yaml.load(text, Loader=_UniqueKeys)  # a SafeLoader: data only
 
 

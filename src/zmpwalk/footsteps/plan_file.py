@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from zmpwalk.config import load_yaml, yaml_number, yaml_problem
+from zmpwalk.config import load_yaml, unique_pairs, yaml_number, yaml_problem
 from zmpwalk.exceptions import InvalidParameter, PlanFileError
 from zmpwalk.footsteps.footstep import Footstep, FootstepPlan, StepTiming
 
@@ -45,7 +45,11 @@ def load_plan(path: str | Path) -> FootstepPlan:
     except OSError as err:
         raise PlanFileError(f"footsteps file: cannot read {p} ({err.strerror})") from err
     try:
-        data = json.loads(text) if p.suffix.lower() == ".json" else load_yaml(text)
+        data = (
+            json.loads(text, object_pairs_hook=unique_pairs)
+            if p.suffix.lower() == ".json"
+            else load_yaml(text)
+        )
     except (ValueError, yaml.YAMLError) as err:  # ValueError: JSON, or a 5000-digit integer
         raise PlanFileError(
             f"footsteps file: {p} is not valid YAML/JSON ({yaml_problem(err)})"

@@ -25,7 +25,8 @@ def check_urdf_file(path: Path) -> None:
         ) from None
     except (OSError, UnicodeDecodeError) as err:
         raise RobotDescriptionError(f"urdf: {path} cannot be read ({err})") from None
-    if root.tag != "robot":
+    tag = root.tag.rsplit("}", 1)[-1]  # '{namespace}robot' is a robot too
+    if tag != "robot":
         raise RobotDescriptionError(
-            f"urdf: {path} is XML but not a URDF: its root element is <{root.tag}>, not <robot>"
+            f"urdf: {path} is XML but not a URDF: its root element is <{tag}>, not <robot>"
         )
