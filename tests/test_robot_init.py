@@ -344,6 +344,21 @@ def test_check_warns_of_a_missing_mesh_and_a_foot_that_cannot_touch(tmp_path: Pa
     with pytest.raises(RobotDescriptionError, match=r"head\.stl"):
         simulate_run(standing(0.2, 1.0), RunSettings(video=False), robot, stages.append)
     assert stages == []
+    # a visual mesh that is missing: a warning only (MuJoCo is not handed visuals)
+    from zmpwalk.pipeline import check_meshes
+
+    def visual_only(root: ET.Element) -> None:
+        for link in root.iter("link"):
+            if link.get("name") == "head":
+                geom = link.find("visual/geometry")
+                assert geom is not None
+                geom.clear()
+                ET.SubElement(geom, "mesh", filename="meshes/gone.dae")
+
+    urdf = _edited_urdf(tmp_path, visual_only)
+    seen = check_robot(_description(tmp_path, urdf, name="visual.yaml")).warnings
+    assert any("visual mesh meshes/gone.dae" in w and "a stand-in" in w for w in seen), seen
+    check_meshes(RobotModel(load_description(tmp_path / "visual.yaml")))
 
 
 def test_init_asks_for_what_it_cannot_decide(tmp_path: Path) -> None:

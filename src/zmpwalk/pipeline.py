@@ -118,15 +118,15 @@ def check_correction(multibody_correction: bool, source: Source, config: Pattern
 
 
 def check_meshes(robot: RobotModel) -> None:
-    """Refuse a robot whose URDF names a mesh that is not there (MuJoCo needs them all)."""
+    """Refuse a robot whose URDF hands MuJoCo a collision mesh that is not there."""
     from zmpwalk.exceptions import RobotDescriptionError
     from zmpwalk.robots.meshes import missing_meshes
 
     d = robot.description
-    missing = missing_meshes(Path(d.urdf), d.package_dirs)
-    if missing:
-        more = f" (and {len(missing) - 1} more: robot check lists them)" if len(missing) > 1 else ""
-        raise RobotDescriptionError(f"robot: urdf: {missing[0]}{more}")
+    fatal = [m for m in missing_meshes(Path(d.urdf), d.package_dirs) if m.fatal]
+    if fatal:
+        more = f" (and {len(fatal) - 1} more: robot check lists them)" if len(fatal) > 1 else ""
+        raise RobotDescriptionError(f"robot: urdf: {fatal[0]}{more}")
 
 
 def check_com_height(com_height: float, robot: RobotModel) -> None:

@@ -79,15 +79,17 @@ class LegReach:
 
 
 def highest_com(robot: RobotModel) -> float:
-    """The highest CoM above the soles [m] the legs reach: the nominal posture with both
-    legs straight (their joints at zero, the configuration their reach is measured
-    in), the base raised so the soles keep their height. A walk needs bent knees, so
-    the practical height is lower still."""
+    """The highest CoM above the soles [m] the legs reach: the CoM's height over the
+    higher sole in the nominal posture with both legs straight (their joints at
+    pinocchio's neutral, the configuration their reach is measured in). A walk needs
+    bent knees, so the practical height is lower still."""
     m = robot.model
     q = robot.q_nominal.copy()
+    neutral = pin.neutral(m)
     for side in SIDES:
         for name in robot.description.leg(side).joints:
-            q[m.joints[m.getJointId(name)].idx_q] = 0.0
+            j = m.joints[m.getJointId(name)]
+            q[j.idx_q : j.idx_q + j.nq] = neutral[j.idx_q : j.idx_q + j.nq]
     data = m.createData()
     pin.centerOfMass(m, data, q)
     pin.framesForwardKinematics(m, data, q)

@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from zmpwalk.constants import SIDES
 from zmpwalk.robots.description import SETTINGS, load_description
-from zmpwalk.robots.meshes import link_collision_points, missing_meshes
+from zmpwalk.robots.meshes import link_collision_points, links_with_collision, missing_meshes
 from zmpwalk.robots.model import RobotModel
 
 NEAR_LIMIT = 0.02
@@ -86,10 +86,14 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
         if len(leg.joints) != 6:
             warnings.append(f"limbs.{leg.name}: {len(leg.joints)} joints; a leg needs six")
     for missing in missing_meshes(desc.urdf, desc.package_dirs):
-        warnings.append(f"urdf: {missing} (walks and stands refuse the robot)")
+        then = "walks and stands refuse the robot" if missing.fatal else "a stand-in is drawn"
+        warnings.append(f"urdf: {missing} ({then})")
+    colliding = links_with_collision(desc.urdf)
     for side in SIDES:
         foot = m.frames[m.frames[robot.sole_frame_ids[side]].parentFrame].name
-        if not any(m.frames[i].name in points for i in _frames_on(m, robot.sole_frame_ids[side])):
+        if not any(
+            m.frames[i].name in colliding for i in _frames_on(m, robot.sole_frame_ids[side])
+        ):
             warnings.append(
                 f"soles.{side}: no collision geometry on the sole's link {foot!r}: in MuJoCo "
                 "the foot would not touch the floor"

@@ -23,7 +23,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -112,9 +112,24 @@ def _geometry_points(
     return None
 
 
-def missing_meshes(urdf: Path, package_dirs: Sequence[Path] = ()) -> list[str]:
-    """Each mesh the URDF names (visual and collision) that does not resolve to a file,
-    as 'link <name> <kind> mesh <filename>: <why>'."""
+class MissingMesh(NamedTuple):
+    """A mesh the URDF names that is not there: its link, 'visual' or 'collision', its
+    filename as written, why, and whether MuJoCo is handed it as it is (a collision mesh
+    in a format MuJoCo reads, or one whose package is not found): then the simulation
+    cannot load the robot; otherwise the viewer or the import puts a stand-in."""
+
+    link: str
+    kind: str
+    filename: str
+    why: str
+    fatal: bool
+
+    def __str__(self) -> str:
+        return f"link {self.link!r} {self.kind} mesh {self.filename}: {self.why}"
+
+
+def missing_meshes(urdf: Path, package_dirs: Sequence[Path] = ()) -> list[MissingMesh]:
+    """Each mesh the URDF names (visual and collision) that does not resolve to a file."""
     out = []
     for link in ET.parse(urdf).getroot().iter("link"):
         for kind in ("visual", "collision"):
@@ -122,12 +137,23 @@ def missing_meshes(urdf: Path, package_dirs: Sequence[Path] = ()) -> list[str]:
                 uri = mesh.get("filename") or ""
                 try:
                     path = resolve_uri(uri, urdf, package_dirs)
-                    why = "" if path.is_file() else f"{path} is not a file"
-                except RobotDescriptionError as err:
-                    why = str(err).removeprefix("urdf: ")
-                if why:
-                    out.append(f"link {link.get('name')!r} {kind} mesh {uri}: {why}")
+                except RobotDescriptionError as err:  # no package: mujoco_urdf_text raises
+                    why, fatal = str(err).removeprefix("urdf: "), kind == "collision"
+                else:
+                    if path.is_file():
+                        continue
+                    why = f"{path} is not a file"
+                    fatal = kind == "collision" and path.suffix.lower() in MUJOCO_MESHES
+                out.append(MissingMesh(str(link.get("name")), kind, uri, why, fatal))
     return out
+
+
+def links_with_collision(urdf: Path) -> set[str]:
+    """The names of the URDF's links that have a ``<collision>`` element."""
+    root = ET.parse(urdf).getroot()
+    return {
+        str(link.get("name")) for link in root.iter("link") if link.find("collision") is not None
+    }
 
 
 def link_collision_points(urdf: Path, package_dirs: Sequence[Path] = ()) -> dict[str, np.ndarray]:

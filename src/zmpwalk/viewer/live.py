@@ -49,8 +49,11 @@ class LiveRun:
     """The closed loop of ``robot`` under a live command, one controller tick per :meth:`step`."""
 
     def __init__(self, robot: Any, settings: RunSettings) -> None:
+        from zmpwalk.pipeline import check_com_height, check_meshes
         from zmpwalk.simulation.mujoco_model import build_mujoco
 
+        check_meshes(robot)  # (as a walk or stand refuses them, before any stage)
+        check_com_height(settings.pattern.com_height, robot)
         self.robot = robot
         self.settings = settings.replace(pushes=())
         self.mj = build_mujoco(robot, settings.simulation)
