@@ -840,7 +840,19 @@ def test_a_key_given_twice_in_a_users_yaml_is_refused(tmp_path) -> None:
         "urdf: humanoid.urdf", f"urdf: {BUNDLED.parent}/humanoid.urdf"
     )
     robot.write_text(text + "\ncom_height: 0.6\n")
+    flow = tmp_path / "flow.yaml"  # two equal keys on one line
+    flow.write_text("run: stand\noptions: {duration: 1, duration: 2}\nruns: 2\n")
+    plan_json = tmp_path / "plan.json"
+    plan_json.write_text(
+        '{"footsteps": [{"x": 0, "y": 0.1, "side": "left"}, {"x": 0, "y": -0.1, '
+        '"side": "right"}], "timing": {"single_support": 0.7, "single_support": 0.9}}'
+    )
     for args, words in (
+        (["sweep", str(flow), "--out", str(tmp_path / "s")], "key 'duration' given twice"),
+        (
+            ["plan", "--footsteps", str(plan_json), "--out", str(tmp_path / "p")],
+            "key 'single_support' given twice in one object",
+        ),
         (
             ["sweep", str(spec), "--out", str(tmp_path / "s")],
             "line 4, column 1: key 'options' given twice",

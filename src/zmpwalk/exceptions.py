@@ -27,6 +27,11 @@ def _restore(cls: type[ZmpwalkError], args: tuple, state: dict) -> ZmpwalkError:
     return err
 
 
+class ZmpwalkWarning(UserWarning):
+    """What the library warns of and goes on without (a run's robot that cannot be
+    loaded: replayed without it); the command line prints it as a note."""
+
+
 class InvalidParameter(ZmpwalkError, ValueError):
     """A parameter is outside its valid range.
 

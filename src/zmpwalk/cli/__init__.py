@@ -69,7 +69,8 @@ def message_of(err: ZmpwalkError) -> str:
         if flag is not None:  # a generated step: the option that sized it
             what = "stand" if ctx is not None and ctx.info_name == "stand" else "walk"
             return f"{flag}: {err.field} of the generated {what}: {err.message}"
-    if "multiple of dt" in err.message and not _has_option(flag_of(err)):  # (stand: --dt)
+    stand = ctx is not None and ctx.info_name == "stand"
+    if stand and "multiple of dt" in err.message and not _has_option(flag_of(err)):
         return (
             f"--dt: must divide the recovery steps' MPC {err.field} into whole ticks "
             f"({err.field} {err.message})"
@@ -96,8 +97,14 @@ RUN_SIZE = (
 def _steps_advice(text: str, command: str | None) -> str:
     """A kinematics error's advice in the running command's terms: a stand has no steps
     to shorten, an online walk shortens them by a slower command."""
-    if command == "stand":
-        return text.replace(" or shorten the steps", "").replace("shorten the steps or ", "")
+    if command == "stand":  # a stand has no steps, timing or step height to change
+        for walking in (
+            "lengthen --single-support / --double-support or shorten the steps",
+            " or shorten the steps", "shorten the steps or ",
+            "shorten or lower the steps (--step-height), ",
+        ):  # fmt: skip
+            text = text.replace(walking, "")
+        return text
     for dest in ("velocity", "commands"):
         if given(dest):
             slower = f"command a slower {COMMAND_LINE.write(dest)} (shorter steps)"

@@ -328,23 +328,30 @@ def _serves(family: int, kind: int, address: tuple[Any, ...]) -> None:
 
 
 def check_port(host: str, port: int) -> None:
-    """Refuse a given ``port`` that a server cannot bind at ``host`` (viser would serve
-    on the next free one instead, away from the address the user forwards)."""
+    """Refuse a given ``port`` that a server cannot bind at any address ``host`` resolves
+    to (viser would serve on the next free one instead, away from the address the user
+    forwards)."""
+    import errno
     import socket
 
     if not port:
         return
-    family, kind, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
-    with socket.socket(family, kind) as probe:
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a server binds
-        try:
-            probe.bind(address)
-        except OSError as err:
-            raise click.BadParameter(
-                f"{port} is taken on {host} ({err.strerror or err}); give another, or 0 "
-                "for a free one",
-                param_hint="'--port'",
-            ) from None
+    reasons = []
+    for family, kind, _, _, address in socket.getaddrinfo(host, port, type=socket.SOCK_STREAM):
+        with socket.socket(family, kind) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a server binds
+            try:
+                probe.bind(address)
+                return
+            except OSError as err:
+                reasons.append(err)
+    taken = any(err.errno == errno.EADDRINUSE for err in reasons)
+    why = "is taken" if taken else "cannot be bound"
+    detail = "; ".join(sorted({r.strerror or str(r) for r in reasons}))
+    raise click.BadParameter(
+        f"{port} {why} on {host} ({detail}); give another, or 0 for a free one",
+        param_hint="'--port'",
+    )
 
 
 def server_options(command: Any) -> Any:
@@ -439,19 +446,23 @@ def _reading(run_dir: Path) -> Iterator[None]:
     """A summary.json without an entry the figures read is a damaged run folder: one line
     (a CSV's missing column or bad cell is a ResultFileError of its own); what the
     library warns of while reading (a robot it cannot load) is a note line."""
-    from zmpwalk.exceptions import ResultFileError
+    from zmpwalk.exceptions import ResultFileError, ZmpwalkWarning
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
+    caught: list[warnings.WarningMessage] = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ZmpwalkWarning)  # (others: as filtered)
             yield
-        except KeyError as err:
-            raise ResultFileError(
-                f"{run_dir}/summary.json: no {err} entry (not a whole zmpwalk summary)"
-            ) from None
-        finally:
-            for w in caught:
+    except KeyError as err:
+        raise ResultFileError(
+            f"{run_dir}/summary.json: no {err} entry (not a whole zmpwalk summary)"
+        ) from None
+    finally:
+        for w in caught:
+            if issubclass(w.category, ZmpwalkWarning):
                 click.echo(f"  note: {w.message}", err=True)
+            else:  # someone else's: passed on as it came
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 @click.group()

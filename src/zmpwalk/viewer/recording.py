@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from zmpwalk.constants import SIDES
+from zmpwalk.exceptions import ZmpwalkWarning
 from zmpwalk.footsteps.footstep import SoleShape
 from zmpwalk.reference.support_polygon import sole_corners_in_world, support_polygon
 from zmpwalk.results.files import read_columns
@@ -153,7 +154,9 @@ def _load_robot(summary: dict[str, Any]) -> Any:
     try:
         return load_robot(ref)
     except Exception as err:  # a missing or moved robot: replay without it
-        warnings.warn(f"robot {ref}: {err}; replaying without the robot", stacklevel=3)
+        warnings.warn(
+            f"robot {ref}: {err}; replaying without the robot", ZmpwalkWarning, stacklevel=3
+        )
         return None
 
 
