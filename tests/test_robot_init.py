@@ -313,21 +313,33 @@ def test_check_reports_measures_and_warnings(tmp_path: Path) -> None:
                for w in warned.warnings)  # fmt: skip
 
 
-def test_check_warns_of_a_missing_mesh_and_a_foot_that_cannot_touch(tmp_path: Path) -> None:
-    """The head's collision a mesh no package holds (a stand then failed in the
-    simulation stage), the left foot without collision geometry (it fell through)."""
+def _head_mesh(kind: str, filename: str, footless: bool = False):
+    """An edit of the URDF: the head's ``kind`` geometry a mesh ``filename``; with
+    ``footless`` the left foot loses its collision."""
 
-    def broken(root: ET.Element) -> None:
+    def edit(root: ET.Element) -> None:
         for link in root.iter("link"):
             if link.get("name") == "head":
-                geom = link.find("collision/geometry")
+                geom = link.find(f"{kind}/geometry")
                 assert geom is not None
                 geom.clear()
-                ET.SubElement(geom, "mesh", filename="package://nopkg/meshes/head.stl")
-            if link.get("name") == "left_foot":
+                ET.SubElement(geom, "mesh", filename=filename)
+            if footless and link.get("name") == "left_foot":
                 link.remove(link.find("collision"))  # type: ignore[arg-type]
 
-    report = check_robot(_description(tmp_path, _edited_urdf(tmp_path, broken)))
+    return edit
+
+
+def test_check_warns_of_a_missing_mesh_and_a_foot_that_cannot_touch(tmp_path: Path) -> None:
+    """The head's collision a mesh no package holds (a stand then failed in the
+    simulation stage), the left foot without collision geometry (it fell through); a
+    walk or stand refuses the mesh before its first stage."""
+    from zmpwalk.footsteps import standing
+    from zmpwalk.pipeline import RunSettings, simulate_run
+
+    edit = _head_mesh("collision", "package://nopkg/meshes/head.stl", footless=True)
+    description = _description(tmp_path, _edited_urdf(tmp_path, edit))
+    report = check_robot(description)
     assert any(
         w.startswith("urdf: link 'head' collision mesh package://nopkg/meshes/head.stl: ")
         and "nopkg" in w
@@ -335,30 +347,22 @@ def test_check_warns_of_a_missing_mesh_and_a_foot_that_cannot_touch(tmp_path: Pa
     ), report.warnings
     assert any(w.startswith("soles.left: no collision geometry") for w in report.warnings)
     assert not any(w.startswith("soles.right") for w in report.warnings)
-    # a walk or stand refuses the missing mesh before its first stage
-    from zmpwalk.footsteps import standing
-    from zmpwalk.pipeline import RunSettings, simulate_run
-
-    robot = RobotModel(load_description(_description(tmp_path, tmp_path / "robot.urdf")))
+    robot = RobotModel(load_description(description))
     stages: list[str] = []
     with pytest.raises(RobotDescriptionError, match=r"head\.stl"):
         simulate_run(standing(0.2, 1.0), RunSettings(video=False), robot, stages.append)
     assert stages == []
-    # a visual mesh that is missing: a warning only (MuJoCo is not handed visuals)
+
+
+def test_a_missing_visual_mesh_is_a_warning_only(tmp_path: Path) -> None:
+    """MuJoCo is not handed visuals: robot check warns, the simulation's check passes."""
     from zmpwalk.pipeline import check_meshes
 
-    def visual_only(root: ET.Element) -> None:
-        for link in root.iter("link"):
-            if link.get("name") == "head":
-                geom = link.find("visual/geometry")
-                assert geom is not None
-                geom.clear()
-                ET.SubElement(geom, "mesh", filename="meshes/gone.dae")
-
-    urdf = _edited_urdf(tmp_path, visual_only)
-    seen = check_robot(_description(tmp_path, urdf, name="visual.yaml")).warnings
+    urdf = _edited_urdf(tmp_path, _head_mesh("visual", "meshes/gone.dae"))
+    description = _description(tmp_path, urdf)
+    seen = check_robot(description).warnings
     assert any("visual mesh meshes/gone.dae" in w and "a stand-in" in w for w in seen), seen
-    check_meshes(RobotModel(load_description(tmp_path / "visual.yaml")))
+    check_meshes(RobotModel(load_description(description)))
 
 
 def test_init_asks_for_what_it_cannot_decide(tmp_path: Path) -> None:
