@@ -295,8 +295,9 @@ class BalanceController:
             else:
                 self.zmp_filtered += self._alpha * (zmp.zmp - self.zmp_filtered)
         # CoM state at tick j, then predicted to tick k through the commanded ZMPs
+        settling = self.orientation.settling  # the kinematic CoM still moves with the tilt
         if self.com_filter is not None:
-            if self.orientation.settling:  # the kinematic CoM still moves with the tilt
+            if settling:
                 self.com_filter.restart()  # estimate: the robot starts at rest
             x = self.com_filter.update(est.com, zmp.zmp)
             if self.delay:
@@ -308,8 +309,7 @@ class BalanceController:
             com_xy, com_v = est.com[:2], np.zeros(2)
         # no feedback while the orientation filter settles: the estimate rests on too
         # few readings to start a recovery from
-        settled = not self.orientation.settling
-        ref = self.source.step(k, CoMFeedback(com_xy, com_v) if settled else None)
+        ref = self.source.step(k, None if settling else CoMFeedback(com_xy, com_v))
         self._refs[k] = ref
         for old in (k - self.delay - 2,):
             self._refs.pop(old, None)

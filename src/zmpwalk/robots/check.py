@@ -50,6 +50,16 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
         s: float(robot.frame_pose(robot.sole_frame_ids[s])[0][2]) for s in SIDES
     }
     ground = min(sole_z.values())
+    # the links that move with each sole (on its joint)
+    foot_links = {
+        s: {
+            f.name
+            for f in m.frames
+            if f.type == pin.FrameType.BODY
+            and f.parentJoint == m.frames[robot.sole_frame_ids[s]].parentJoint
+        }
+        for s in SIDES
+    }
     # height: the highest collision point (or frame origin) above the soles
     points = link_collision_points(desc.urdf, desc.package_dirs)
     top = max(float(robot.data.oMf[i].translation[2]) for i in range(len(m.frames)))
@@ -58,14 +68,7 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
             M = robot.data.oMf[i]
             w = points[f.name] @ M.rotation.T + M.translation
             top = max(top, float(w[:, 2].max()))
-            if m.frames[robot.sole_frame_ids["left"]].parentJoint == f.parentJoint or (
-                m.frames[robot.sole_frame_ids["right"]].parentJoint == f.parentJoint
-            ):
-                side = (
-                    "left"
-                    if m.frames[robot.sole_frame_ids["left"]].parentJoint == f.parentJoint
-                    else "right"
-                )
+            for side in (s for s in SIDES if f.name in foot_links[s]):
                 below = sole_z[side] - float(w[:, 2].min())
                 if below > SOLE_TOLERANCE:
                     warnings.append(
@@ -91,9 +94,7 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
     colliding = links_with_collision(desc.urdf)
     for side in SIDES:
         foot = m.frames[m.frames[robot.sole_frame_ids[side]].parentFrame].name
-        if not any(
-            m.frames[i].name in colliding for i in _frames_on(m, robot.sole_frame_ids[side])
-        ):
+        if not foot_links[side] & colliding:
             warnings.append(
                 f"soles.{side}: no collision geometry on the sole's link {foot!r}: in MuJoCo "
                 "the foot would not touch the floor"
@@ -164,11 +165,3 @@ def check_robot(description: str | Path, full: bool = False) -> RobotCheck:
         float(robot.com[2]) - ground,
         hip_width,
     )
-
-
-def _frames_on(m: pin.Model, frame_id: int) -> list[int]:
-    """The body frames on the same joint as frame ``frame_id`` (the links it moves with)."""
-    joint = m.frames[frame_id].parentJoint
-    return [
-        i for i, f in enumerate(m.frames) if f.parentJoint == joint and f.type == pin.FrameType.BODY
-    ]
