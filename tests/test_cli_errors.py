@@ -268,7 +268,8 @@ def test_ctrl_c_mid_run_leaves_no_result(tmp_path, sig) -> None:
 def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> None:
     """A description's max_step_width (0.3 m here, the bundled robot's legs otherwise) is
     the plan's lateral limit on the command line: the online vy limit is
-    (0.3 - 0.12) / (2 x 0.8 s) = 0.1125 m/s, and a footprint 0.35 m out is refused."""
+    (0.3 - 0.13) / (2 x 0.8 s) = 0.10625 m/s (soles side by side 0.12 m apart plus the
+    walker's 0.01 m sole_margin), and a footprint 0.35 m out is refused."""
     import yaml
 
     from zmpwalk.robots import BUNDLED
@@ -280,11 +281,11 @@ def test_the_robots_max_step_width_bounds_commands_and_footsteps(tmp_path) -> No
     robot.write_text(yaml.safe_dump(data))
     runner = CliRunner()
     args = ["plan", "--robot", str(robot), "--duration", "3"]
-    ok = runner.invoke(app, [*args, "--velocity", "0,0.11,0", "--out", str(tmp_path / "a")])
+    ok = runner.invoke(app, [*args, "--velocity", "0,0.10,0", "--out", str(tmp_path / "a")])
     assert ok.exit_code == 0, ok.output
-    refused = runner.invoke(app, [*args, "--velocity", "0,0.12,0", "--out", str(tmp_path / "b")])
+    refused = runner.invoke(app, [*args, "--velocity", "0,0.11,0", "--out", str(tmp_path / "b")])
     assert refused.exit_code == 2
-    assert "vy" in refused.output and "0.1125" in refused.output.replace("\n", "")
+    assert "vy" in refused.output and "0.1062" in refused.output.replace("\n", "")
     assert not (tmp_path / "b").exists()
     plan = tmp_path / "wide.yaml"
     plan.write_text(
@@ -685,7 +686,7 @@ def test_a_tick_the_physics_or_the_latency_cannot_divide_is_refused_before_any_s
          "with the terminal cost a slow pole stays unstable at small --rw under the log "
          "weights: increase --rw (3e-5 is stable"),
         (["stand", "--step-width", "0.05"],
-         "--step-width: must lie in [0.12, 0.45] m (step limits, sole), got 0.05"),
+         "--step-width: must lie in [0.13, 0.45] m (step limits, sole, sole_margin), got 0.05"),
         (["walk", "--robot", "nosuch"], "--robot: nosuch is not a file"),
         (["walk", "--robot", ""], "--robot: empty; give a description YAML or one of"),
         (["stand", "--push-duration", "0.2"],

@@ -72,7 +72,7 @@ def test_a_command_past_the_limits_is_refused(drive) -> None:
 def test_a_drive_stands_at_the_robots_step_width_inside_its_max_step_width(tmp_path) -> None:
     """A robot whose widest stance (0.18 m) is below the walker's default step width (0.2 m)
     drives: the walker stands at the robot's step width, and its vy limit is that of the
-    robot's limits, (0.18 - 0.12) / (2 x 0.8 s)."""
+    robot's limits and the walker's sole_margin, (0.18 - 0.12 - 0.01) / (2 x 0.8 s)."""
     import yaml
 
     from zmpwalk.robots import BUNDLED, RobotModel, load_description
@@ -88,7 +88,7 @@ def test_a_drive_stands_at_the_robots_step_width_inside_its_max_step_width(tmp_p
     live = LiveRun(robot, RunSettings(pattern=cfg, video=False))
     feet = live.source.walker.feet()
     assert feet["left"].y - feet["right"].y == pytest.approx(0.15)
-    assert live.limits()[1] == pytest.approx((0.18 - 0.12) / 1.6)
+    assert live.limits()[1] == pytest.approx((0.18 - 0.12 - 0.01) / 1.6)
     for _ in range(100):
         live.step()
     assert not live.fell

@@ -55,7 +55,7 @@ def walks() -> dict[str, OnlineRollout]:
     return {
         "vx": roll_out(CommandSchedule.constant(0.3, 0.0, 0.0), 11.0),
         "vy": roll_out(CommandSchedule.constant(0.0, 0.1, 0.0), 11.0),
-        # near the lateral limit (0.206 m/s): the inner step at the least width
+        # at the lateral limit (0.200 m/s): the inner step at the least width
         "vy_fast": roll_out(CommandSchedule.constant(0.0, 0.2, 0.0), 11.0),
         "wz": roll_out(CommandSchedule.constant(0.0, 0.0, 0.3), 11.0),
         "schedule": roll_out(

@@ -216,7 +216,7 @@ def test_icub_sidesteps_within_its_derived_width_and_is_refused_past_it(tmp_path
     own = d.step_limits()
     qp = QpMpcConfig(com_height=d.com_height, step_width=d.step_width)
     vy_max = OnlineWalker(qp, sole=sole, limits=own).command_limits()[1]
-    lo = max(own.min_step_width, sole.width)  # soles side by side, touching
+    lo = max(own.min_step_width, sole.width + own.sole_clearance + qp.sole_margin)  # side by side
     assert vy_max == pytest.approx((d.max_step_width - lo) / (2 * 0.8))
     walk = OnlineWalk(CommandSchedule.constant(0.0, vy_max, 0.0), 6.0, qp=qp)
     run = simulate_run(walk, settings(own), robot)

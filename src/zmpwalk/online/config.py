@@ -112,6 +112,11 @@ class QpMpcConfig(Config):
         0.0, "weight on the capture point (DCM) distance to the last ZMP target", "1/m^2", ge=0.0
     )
     zmp_margin: float = param(1e-3, "ZMP safety margin inside the sole edges", "m", ge=0.0)
+    sole_margin: float = param(
+        0.01, "gap the planned steps keep between the soles beyond the step limits' "
+        "sole_clearance (the soles collide: a swing lands within its tracking error of the plan)",
+        "m", ge=0.0,
+    )  # fmt: skip
     step_width: float = param(0.2, "nominal lateral distance between the soles", "m", gt=0.0)
     step_height: float = param(0.05, "swing-foot apex height", "m", ge=0.0, cli=False)
     first_transfer: float = param(

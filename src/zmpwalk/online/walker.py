@@ -282,15 +282,16 @@ class OnlineWalker:
             cfg.velocity_weight, cfg.zmp_weight, cfg.jerk_weight, cfg.footstep_weight,
             cfg.terminal_weight,
         )  # fmt: skip
+        planned = self.limits.replace(sole_clearance=self.limits.sole_clearance + cfg.sole_margin)
         self.qp = WalkingQp(
-            self.prediction, weights, self.sole, self.limits, cfg.zmp_margin, cfg.backend
+            self.prediction, weights, self.sole, planned, cfg.zmp_margin, cfg.backend
         )
         lo = float(self.qp.min_step_width(np.array([0.0]))[0])
         if not lo <= cfg.step_width <= self.limits.max_step_width:
             raise InvalidParameter(
                 "step_width",
-                f"must lie in [{lo:g}, {self.limits.max_step_width:g}] m (step limits, sole), "
-                f"got {cfg.step_width:g}",
+                f"must lie in [{lo:g}, {self.limits.max_step_width:g}] m (step limits, sole, "
+                f"sole_margin), got {cfg.step_width:g}",
             )
         dt = cfg.dt
         self._A = np.array([[1.0, dt, dt * dt / 2.0], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
@@ -350,7 +351,7 @@ class OnlineWalker:
         limits = self.command_limits()
         why = (
             "max_step_length / (single_support + double_support)",
-            "(max_step_width - max(min_step_width, sole width + sole_clearance)) "
+            "(max_step_width - max(min_step_width, sole width + sole_clearance + sole_margin)) "
             "/ (2 (single_support + double_support))",
             "max_yaw_change / (single_support + double_support)",
         )
