@@ -78,10 +78,10 @@ def two_stage(m: float, omega: float, xi0: float, p: float, inward: float, reach
           f"{beside:.1f} N s; the inward step in line with the loaded foot: {in_line:.1f} N s")  # fmt: skip
 
 
-def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: float) -> None:
+def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, qp: QpMpcConfig) -> None:
     """Sideways pushes towards the loaded foot: the capture bound of the recovery timing."""
-    w, m = sole.width, robot.mass
-    inward = max(limits.min_step_width, w + limits.sole_clearance)
+    w, m, step_width = sole.width, robot.mass, qp.step_width
+    inward = max(limits.min_step_width, w + limits.sole_clearance + qp.sole_margin)
     p = 0.5 * step_width + 0.5 * w  # the loaded sole's outer edge, from the feet midpoint
     reach = 0.5 * step_width - inward + limits.max_step_width + 0.5 * w
     # the unloaded foot lifts at the trigger and steps in (inner single support), then
@@ -137,15 +137,16 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, step_width: f
         print(f"walking {name}: 25 N s needs the outward step within {t25:.2f} s of the push")
 
 
-ACCEPTANCE = {"x": 32.0, "-x": 32.0, "y": 40.0, "-y": 40.0}
-"""[N s] the standing pushes tests/test_recovery.py pins at t = 1 s"""
+ACCEPTANCE = (("x", 32.0), ("-x", 32.0), ("y", 34.0), ("-y", 34.0), ("y", 40.0), ("-y", 40.0))
+"""[N s] standing pushes: those tests/test_recovery.py pins at t = 1 s (32 along x, 34
+along y) and 40 N s along y, the two-step capture bound"""
 
 
 def acceptance_over_push_times(run) -> None:
     """The standing acceptance pushes at 16 times from 0.80 to 1.25 s (7 s runs): a
     survival is no fall and the walker standing again at the end."""
     times = [round(0.8 + 0.03 * i, 2) for i in range(16)]
-    for direction, J in ACCEPTANCE.items():
+    for direction, J in ACCEPTANCE:
         row = ""
         for t in times:
             log, src = run(0.0, 7.0, Push(t, J, direction), True)
@@ -197,12 +198,12 @@ def main() -> None:
         acceptance_over_push_times(run)
     if "bounds" in only:
         rec = RecoveryConfig(**overrides)
-        bounds(robot, omega, sole, d.step_limits(), rec, qp.step_width)
+        bounds(robot, omega, sole, d.step_limits(), rec, qp)
         # the widest stance the bundled legs hold with the pelvis over one foot
         # (docs/simulation.md: hip 0.534 m above the ankle, straight leg 0.60 m)
         reach = d.step_limits().replace(max_step_width=0.09 + math.sqrt(0.60**2 - 0.534**2))
         print(f"with max_step_width {reach.max_step_width:.2f} m:")
-        bounds(robot, omega, sole, reach, rec, qp.step_width)
+        bounds(robot, omega, sole, reach, rec, qp)
     if "standing" in only:
         for direction in ("x", "-x", "y", "-y"):
             on = largest(0.0, 4.0, 1.0, direction, True)

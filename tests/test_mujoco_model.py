@@ -46,7 +46,8 @@ def test_config_fields_carry_units_and_the_tuned_ones_are_on_the_command_line() 
     assert set(fields) == {f.name for f in dataclasses.fields(SimulationConfig)}
     assert {n for n, p in fields.items() if p.cli} == {"kp", "kd", "friction", "contact_timeconst"}
     assert all(p.help for p in fields.values())
-    assert all(p.unit for n, p in fields.items() if n != "friction")  # friction: no unit
+    unitless = {"friction", "sole_collision"}  # a coefficient and a switch
+    assert all(p.unit for n, p in fields.items() if n not in unitless)
     assert SimulationConfig(contact_timeconst=0.002).contact_timeconst == 0.002  # 2 steps: fine
 
 
@@ -63,10 +64,11 @@ def test_config_reaches_the_model(bundled) -> None:
     assert (mj.kp, mj.kd) == (2.0e4, 300.0)
 
 
-def test_robot_geoms_collide_with_the_ground_only(mj) -> None:
+def test_robot_geoms_collide_with_the_ground_and_the_soles_with_each_other(mj) -> None:
     m = mj.model
     ground = m.geom("ground").id
     robot = [g for g in range(m.ngeom) if g != ground]
+    soles = set(mj.sole_geom.values())
 
     def collide(a: int, b: int) -> bool:  # MuJoCo's contype/conaffinity rule
         return bool(
@@ -74,7 +76,45 @@ def test_robot_geoms_collide_with_the_ground_only(mj) -> None:
         )
 
     assert all(collide(ground, g) for g in robot)
-    assert not any(collide(a, b) for i, a in enumerate(robot) for b in robot[i + 1 :])
+    pairs = {(a, b) for i, a in enumerate(robot) for b in robot[i + 1 :] if collide(a, b)}
+    assert pairs == {tuple(sorted(soles))}
+
+
+def _soles_pressed_together(bundled, mj, roll: float) -> tuple[float, mujoco.MjData]:
+    """The robot in the air, both hip rolls turned ``roll`` [rad] inwards: the lateral
+    gap [m] between the soles' inner edges by pinocchio, and MuJoCo's data there."""
+    q = pin.neutral(bundled.model)
+    for side, sign in (("left", -1.0), ("right", 1.0)):
+        j = bundled.model.getJointId(f"{side}_hip_roll")
+        q[bundled.model.joints[j].idx_q] = sign * roll
+    pin.framesForwardKinematics(bundled.model, bundled.data, q)
+    y = {s: bundled.data.oMf[bundled.sole_frame_ids[s]].translation[1] for s in SIDES}
+    width = bundled.description.soles["left"].shape.width
+    gap = y["left"] - y["right"] - width
+    data = mujoco.MjData(mj.model)
+    data.qpos[:7] = (0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0)  # base 1 m up: no ground contact
+    data.qpos[mj.qpos_of_joint] = q[7:]
+    mujoco.mj_forward(mj.model, data)
+    return gap, data
+
+
+def test_soles_pressed_together_touch_in_mujoco(bundled, mj) -> None:
+    """Hip rolls turned in until pinocchio puts the soles' inner edges 1 cm into each
+    other: MuJoCo reports a contact between the two sole boxes (of about that depth),
+    and none without ``sole_collision``; turned in less, a gap: no contact."""
+    roll = 0.0
+    gap, data = _soles_pressed_together(bundled, mj, roll)
+    while gap > -0.01 and roll < 0.5:
+        roll += 0.002
+        gap, data = _soles_pressed_together(bundled, mj, roll)
+    pair = {mj.sole_geom["left"], mj.sole_geom["right"]}
+    touching = [c for c in data.contact[: data.ncon] if {c.geom1, c.geom2} == pair]
+    assert touching and min(c.dist for c in touching) == pytest.approx(gap, abs=3e-3)
+    apart = build_mujoco(bundled, SimulationConfig(sole_collision=False))
+    _, data = _soles_pressed_together(bundled, apart, roll)
+    assert data.ncon == 0
+    gap, data = _soles_pressed_together(bundled, mj, 0.5 * roll)
+    assert gap > 0.0 and data.ncon == 0
 
 
 def test_sites_and_soles_sit_on_the_description_frames(bundled, mj) -> None:

@@ -231,7 +231,7 @@ class RecoveryConfig(Config):
         "the loaded one", "s", gt=0.0, cli=False,
     )  # fmt: skip
     inner_step_height: float = param(
-        0.02, "standing: swing apex of that first sideways step in", "m", ge=0.0, cli=False
+        0.03, "standing: swing apex of that first sideways step in", "m", ge=0.0, cli=False
     )
     lengthened_rise: float = param(
         1.0, "walking: a swing that a recovery lengthens rises by this share of the step "

@@ -7,12 +7,15 @@
    (:mod:`zmpwalk.robots.meshes`), with the options: the ``implicitfast``
    integrator at the configured step (1 ms);
 2. a free joint on the root link (MuJoCo's URDF import would otherwise fuse the
-   root into the world); robot geoms collide with the ground but not with each other;
+   root into the world); robot geoms collide with the ground but not with each other
+   (step 4 makes the two soles collide with each other);
 3. a ground plane with a checker texture (motion shows in the video) and a light;
 4. on each foot, the URDF's collision geometry (that of links fixed to it included) replaced by a box matching the
    description's sole, its bottom face on the sole frame (a URDF frame, or one
    the description creates from a parent link and an offset: both are pinocchio
-   frames, placed here on the MuJoCo body of their parent joint);
+   frames, placed here on the MuJoCo body of their parent joint); the two sole boxes
+   collide with each other (``sole_collision``: a swing foot that meets the other
+   foot is stopped by it, as on a real robot);
 5. sites at the soles, the ankle force/torque sensor frames and the IMU;
 6. joint armature and damping, and a stiff PD servo per joint with the URDF's
    torque limit as force range;
@@ -40,6 +43,10 @@ GROUND_COLLISION = (1, 2)
 """(contype, conaffinity) of the ground: it touches the robot's geoms"""
 ROBOT_COLLISION = (2, 1)
 """(contype, conaffinity) of every robot geom: it touches the ground, not the robot"""
+SOLE_COLLISION = {"left": (2 | 4, 1), "right": (2, 1 | 4)}
+"""(contype, conaffinity) of each sole box with ``sole_collision``: the ground's and
+one bit more, which the left sole's contype and the right sole's conaffinity share, so
+that the two soles touch each other and nothing else of the robot"""
 FLOOR_CELL = 0.25
 """side of one square of the floor's checker [m]"""
 
@@ -73,6 +80,10 @@ class SimulationConfig(Config):
         le=5.0,
     )  # fmt: skip
     sole_thickness: float = param(0.02, "thickness of the sole boxes", "m", gt=0.0, cli=False)
+    sole_collision: bool = param(
+        True, "the two sole boxes collide with each other (off: they pass through each "
+        "other, as the rest of the robot's geoms do)", cli=False,
+    )  # fmt: skip
     contact_timeconst: float = param(
         0.005,
         "time constant of the sole-ground contact (MuJoCo solref[0], >= 2 physics steps); "
@@ -247,10 +258,11 @@ def _robot_frames(robot: RobotModel, children: dict[str, str]) -> _Frames:
 def _add_soles(
     spec: mujoco.MjSpec, robot: RobotModel, frames: _Frames, cfg: SimulationConfig
 ) -> None:
-    """Each foot's geoms replaced by a box of the sole's size, bottom face on the sole frame."""
-    contype, conaffinity = ROBOT_COLLISION
+    """Each foot's geoms replaced by a box of the sole's size, bottom face on the sole
+    frame; the two boxes collide with each other when ``cfg.sole_collision``."""
     meshes = set()
     for side in SIDES:
+        contype, conaffinity = SOLE_COLLISION[side] if cfg.sole_collision else ROBOT_COLLISION
         body = spec.body(frames.foot_body[side])
         for geom in _rigid_geoms(body):  # the foot's and those of links fixed to it
             meshes.add(geom.meshname)
