@@ -242,7 +242,7 @@ def main() -> None:
             print(f"grid {name:8s}: " + ", ".join(row), flush=True)
         print(f"grid: {total} of 144 survived")
     if "theory" in only:
-        margin = RecoveryConfig(**overrides).capture_margin
+        margin = OnlineWalker(qp, sole=sole, recovery=RecoveryConfig(**overrides)).capture_margin
         edge = sole.length / 2
         print(f"capture point xi = J / (m omega), omega {omega:.2f} 1/s; step predicted when "
               f"xi > {edge:.3f} - {margin:.3f} m")  # fmt: skip
