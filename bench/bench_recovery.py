@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 import sys
 
+import numpy as np
+
 from zmpwalk.balance.controller import ControllerConfig
 from zmpwalk.online.commands import CommandSchedule
 from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
@@ -81,7 +83,9 @@ def two_stage(m: float, omega: float, xi0: float, p: float, inward: float, reach
 def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, qp: QpMpcConfig) -> None:
     """Sideways pushes towards the loaded foot: the capture bound of the recovery timing."""
     w, m, step_width = sole.width, robot.mass, qp.step_width
-    inward = max(limits.min_step_width, w + limits.sole_clearance + qp.sole_margin)
+    # the soles side by side: the walker's least step width (sole_margin included)
+    planner = OnlineWalker(qp, sole=sole, limits=limits).qp
+    inward = float(planner.min_step_width(np.zeros(1))[0])
     p = 0.5 * step_width + 0.5 * w  # the loaded sole's outer edge, from the feet midpoint
     reach = 0.5 * step_width - inward + limits.max_step_width + 0.5 * w
     # the unloaded foot lifts at the trigger and steps in (inner single support), then

@@ -262,8 +262,9 @@ def test_standing_sideways_at_the_two_step_bound_survives_some_push_times(bundle
 def test_standing_survives_32_n_s_along_x_and_34_along_y(bundled, mj, direction, J):
     """Standing, 32 N s along x and -x and 34 N s along y and -y (1.4x the 23 N s the
     ankle alone survives along x; along y 0.85 of the two-step capture bound, about the
-    33 N s of the ankle alone, which the steps keep at every push time tried): recovery steps catch them and the robot comes back to rest (at 32 N s along -x
-    after about 15 steps). The stretched leg's sole lifting in double support
+    33 N s of the ankle alone, which the steps keep at every push time tried): recovery
+    steps catch them and the robot comes back to rest (at 32 N s along -x after about
+    15 steps). The stretched leg's sole lifting in double support
     (ControllerConfig.reach_knee) keeps the landing from throwing the robot off the
     ground."""
     src = live(bundled, 0.0, 7.0)
