@@ -89,8 +89,9 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, qp: QpMpcConf
     p = 0.5 * step_width + 0.5 * w  # the loaded sole's outer edge, from the feet midpoint
     reach = 0.5 * step_width - inward + limits.max_step_width + 0.5 * w
     # the unloaded foot lifts at the trigger and steps in (inner single support), then
-    # the loaded one steps out after a double support
-    T = rec.inner_single_support + rec.double_support + rec.single_support
+    # the loaded one steps out after the inner double support (0: one control tick)
+    inner_ds = max(rec.inner_double_support, qp.dt)
+    T = rec.inner_single_support + inner_ds + rec.single_support
     J = capture_bound(m, omega, 0.0, p, reach, T)
     print(f"standing y: two steps in {T:.2f} s, outer edge {reach:.3f} m: bound {J:.1f} N s")
     two_stage(m, omega, 0.0, p, inward, reach, T - rec.single_support, rec.single_support)
@@ -126,12 +127,13 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, qp: QpMpcConf
         # recovery timing (walking_single_support, >= min_landing_time after the
         # trigger) instead, for comparison
         lift = LIFT if name != "DS y" else LIFT + 0.8
-        for label, ss, lead in (
-            ("quick steps", rec.single_support, 0.1),
-            ("walking recovery timing", rec.walking_single_support, rec.min_landing_time),
-        ):
+        for label, ss, lead, ds in (
+            ("quick steps", rec.single_support, 0.1, inner_ds),
+            ("walking recovery timing", rec.walking_single_support, rec.min_landing_time,
+             rec.double_support),
+        ):  # fmt: skip
             land = max(min(lift + 0.7, lift + ss), t + 0.1 + lead)
-            T = land + rec.double_support + ss - t
+            T = land + ds + ss - t
             J = capture_bound(m, omega, xi0, edge, reach_w, T)
             print(f"walking {name}: outward step {T:.2f} s after the push ({label}): "
                   f"bound {J:.1f} N s")  # fmt: skip
@@ -143,7 +145,7 @@ def bounds(robot, omega: float, sole, limits, rec: RecoveryConfig, qp: QpMpcConf
 
 ACCEPTANCE = (("x", 32.0), ("-x", 32.0), ("y", 34.0), ("-y", 34.0), ("y", 40.0), ("-y", 40.0))
 """[N s] standing pushes: those tests/test_recovery.py pins at t = 1 s (32 along x, 34
-along y) and 40 N s along y, the two-step capture bound"""
+along y) and 40 N s along y (0.88 of the two-step capture bound)"""
 
 
 def acceptance_over_push_times(run) -> None:

@@ -257,6 +257,7 @@ def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
         "walking_single_support",
         "min_landing_time",
         "inner_single_support",
+        "inner_double_support",
     ):
         with pytest.raises(InvalidParameter) as info:
             OnlineWalker(recovery=RecoveryConfig(**{name: 0.15}))
@@ -448,16 +449,17 @@ def _sole_contains(foot: np.ndarray, sole, point: np.ndarray, tol: float = 1e-9)
     return bool(np.all(np.abs(local) <= 0.5 * np.array([sole.length, sole.width]) + tol))
 
 
-@pytest.mark.parametrize("vy", [0.45, -0.45])
-def test_standing_sideways_push_lifts_the_unloaded_foot_at_once(vy) -> None:
+@pytest.mark.parametrize(("vy", "inner_ds"), [(0.45, 0.0), (-0.45, 0.0), (0.45, 0.1)])
+def test_standing_sideways_push_lifts_the_unloaded_foot_at_once(vy, inner_ds) -> None:
     """A sideways push (capture point vy / omega = 0.13 m out, past the loaded sole's
-    centre): the other foot lifts at the trigger, 2 cm high at most, and lands one
+    centre): the other foot lifts at the trigger, 3 cm high at most, and lands one
     inner single support later; the plan's ZMP c - c''/omega^2 lies on the stance sole
     (a rectangle computed here) at every tick of that swing. Then the loaded foot steps
-    out, one double plus one single support after."""
+    out: it lifts the inner double support after that landing (0: one control tick
+    after it) and lands one single support later."""
     from zmpwalk.online.config import RecoveryConfig
 
-    rc = RecoveryConfig()
+    rc = RecoveryConfig(inner_double_support=inner_ds)
     w = OnlineWalker(recovery=rc)
     for _ in range(20):
         w.update()
@@ -474,8 +476,10 @@ def test_standing_sideways_push_lifts_the_unloaded_foot_at_once(vy) -> None:
     assert (first.side, second.side) == (inner, outer)
     assert first.t_land - t0 == pytest.approx(rc.inner_single_support, abs=1e-9)
     assert second.t_land - first.t_land == pytest.approx(
-        rc.double_support + rc.single_support, abs=1e-9
+        max(inner_ds, 0.005) + rc.single_support, abs=1e-9
     )
+    both = [t for t in ticks if first.t_land - 1e-9 < t.t < second.t_land - 1e-9]
+    assert sum(t.phase == "double" for t in both) == max(1, round(inner_ds / 0.005))
     swing = [t for t in ticks if t0 < t.t < first.t_land - 1e-9]
     assert swing and all(t.phase == outer for t in swing)  # single support from the start
     for t in swing:

@@ -164,16 +164,17 @@ def test_walking_push_to_the_swing_side_late_in_single_support_lengthens_the_swi
 
 
 def test_walking_push_caught_then_the_walker_stands_and_resumes_the_command(bundled, mj):
-    """25 N s towards -y late in a right single support at 0.2 m/s. The swing foot lands
-    beside the stance foot and the right foot steps out, which catches the capture
-    point; walking on from there (stand_after_capture off) the CoM swings back past the left foot,
-    where the next step, the right foot's, cannot go (legs never cross): a fall. With
-    stand_after_capture the walker stands on its feet as they landed once the capture point lies
-    inside their hull by stand_margin, and resumes the command when settled. (From the
-    0.43 m stance the resume may set off a second catch and stand: 25 N s at this phase
-    is within 1 N s of what the robot survives.)"""
-    t = 0.6 + 3 * 0.8 + 0.5
-    push = (Push(t, 25.0, "-y"),)
+    """25 N s towards +y in the double support before a right swing at 0.2 m/s (the
+    left foot about to carry the robot). The right foot swings in beside the left one
+    and the left foot steps out, which catches the capture point; walking on from there
+    (stand_after_capture off) the CoM swings back past the right foot, where the next
+    step, the left foot's, cannot go (legs never cross): a fall. With
+    stand_after_capture the walker stands on its feet as they landed once the capture
+    point lies inside their hull by stand_margin, and resumes the command when settled.
+    (From the wide stance the resume may set off a second catch and stand: 25 N s at
+    this phase is about what the robot survives.)"""
+    t = 0.6 + 3 * 0.8 + 0.75
+    push = (Push(t, 25.0, "y"),)
     assert simulate_source(
         live(bundled, 0.2, 8.0, stand_after_capture=False), bundled, pushes=push, mj=mj
     ).fell
@@ -209,9 +210,9 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
     one in a short single support, then the loaded one steps out: the capture point
     xi(T) = p + (xi_0 - p) exp(omega T) (Koolen 2012), the ankle holding it at the loaded
     sole's outer edge p, must lie inside the outward sole when it lands after
-    T = inner single + double + single support. That bounds the impulse (computed
-    here, about 40 N s); at four push times 0.15 s apart the robot survives 0.85 of it
-    and falls at 1.1."""
+    T = inner single + inner double (at least a control tick) + single support. That
+    bounds the impulse (computed here, about 45 N s); at four push times 0.15 s apart the
+    robot survives 0.85 of it and falls at 1.1."""
     d, rc = bundled.description, RecoveryConfig()
     lim = d.step_limits()
     omega = math.sqrt(9.81 / d.com_height)
@@ -219,7 +220,7 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
     p = half + 0.5 * w
     inward = max(lim.min_step_width, w + lim.sole_clearance + QpMpcConfig().sole_margin)
     reach = half - inward + lim.max_step_width + 0.5 * w
-    T = rc.inner_single_support + rc.double_support + rc.single_support
+    T = rc.inner_single_support + max(rc.inner_double_support, 0.005) + rc.single_support
     bound = bundled.mass * omega * (p + (reach - p) * math.exp(-omega * T))
     print(f"two-step capture bound {bound:.1f} N s")
     sign = 1.0 if direction == "y" else -1.0
@@ -237,17 +238,17 @@ def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, 
             # the first step lifts at the trigger, lands one inner single support later
             assert first.t_land - first.t_trigger == pytest.approx(rc.inner_single_support)
             assert second.t_land - first.t_land == pytest.approx(
-                rc.double_support + rc.single_support
+                max(rc.inner_double_support, 0.005) + rc.single_support
             )
             assert sign * second.y > half + 0.2  # stepped out
 
 
-def test_standing_sideways_at_the_two_step_bound_survives_some_push_times(bundled, mj):
-    """40 N s along y and -y, at the two-step capture bound (previous test): past it the
-    ankle cannot hold the capture point until the outward step lands, and whether the
-    robot survives depends on the push's timing against the sway (landing impacts,
-    the sole rocking on its edge). At eight push times 0.8 to 1.22 s it survives about
-    half of them (8 of 16 measured); a quarter is the bar here."""
+def test_standing_sideways_40_n_s_survives_some_push_times(bundled, mj):
+    """40 N s along y and -y, 0.88 of the two-step capture bound (previous test): the
+    steps catch the capture point near the outward sole's edge, and whether the robot
+    survives depends on the push's timing against the sway (landing impacts, the sole
+    rocking on its edge and the yaw the robot picks up). At eight push times 0.8 to
+    1.22 s it survives half of them (8 of 16 measured); a quarter is the bar here."""
     survived = 0
     for direction in ("y", "-y"):
         for i in range(8):
@@ -261,7 +262,7 @@ def test_standing_sideways_at_the_two_step_bound_survives_some_push_times(bundle
 @pytest.mark.parametrize(("direction", "J"), [("x", 32.0), ("-x", 32.0), ("y", 34.0), ("-y", 34.0)])
 def test_standing_survives_32_n_s_along_x_and_34_along_y(bundled, mj, direction, J):
     """Standing, 32 N s along x and -x and 34 N s along y and -y (1.4x the 23 N s the
-    ankle alone survives along x; along y 0.85 of the two-step capture bound, about the
+    ankle alone survives along x; along y 0.75 of the two-step capture bound, about the
     33 N s of the ankle alone, which the steps keep at every push time tried): recovery
     steps catch them and the robot comes back to rest (at 32 N s along -x after about
     15 steps). The stretched leg's sole lifting in double support

@@ -31,10 +31,12 @@ def check_backend(backend: str, owner: type) -> None:
         )
 
 
-def _check_period_multiple(name: str, value: float, base_name: str, base: float) -> int:
-    """Return ``value / base`` as an integer, or raise naming ``name``."""
+def _check_period_multiple(
+    name: str, value: float, base_name: str, base: float, least: int = 1
+) -> int:
+    """Return ``value / base`` as an integer (at least ``least``), or raise naming ``name``."""
     n = round(value / base)
-    if n < 1 or abs(n * base - value) > 1e-9 * max(1.0, value):
+    if n < least or abs(n * base - value) > 1e-9 * max(1.0, value):
         raise InvalidParameter(
             name, f"must be a whole multiple of {base_name} = {base:g} s, got {value:g} s"
         )
@@ -183,11 +185,11 @@ class RecoveryConfig(Config):
     standing step starts from rest beside the other foot and is short, so it can be
     quick; pushed sideways, the unloaded foot lifts at the trigger and steps in beside
     the loaded one in ``inner_single_support`` (low: ``inner_step_height``), then the
-    loaded one steps out. A walking one cuts a swing under way, and cutting it to one
-    MPC sample asks the swing foot for hundreds of m/s^2 and lands hard, so it is
-    slower. A walking push out past the stance foot, where the swing foot cannot go, is
+    loaded one steps out after ``inner_double_support``. A walking one cuts a swing
+    under way, and cutting it to one MPC sample asks the swing foot for hundreds of
+    m/s^2 and lands hard, so it is slower. A walking push out past the stance foot, where the swing foot cannot go, is
     met with the quick standing timing instead: the swing lands beside the stance foot
-    and the stance foot steps out soon
+    and the stance foot steps out after ``inner_double_support``
     (bisection figures and capture bounds in docs/simulation.md).
     """
 
@@ -229,6 +231,11 @@ class RecoveryConfig(Config):
         0.1, "standing, capture point heading sideways (within 30 deg): single support of "
         "the first step, the unloaded foot's, which lifts at the trigger and steps in beside "
         "the loaded one", "s", gt=0.0, cli=False,
+    )  # fmt: skip
+    inner_double_support: float = param(
+        0.0, "double support between a step in beside the loaded foot and that foot's step "
+        "out (standing sideways; walking, a push out past the stance foot); 0: the loaded "
+        "foot lifts one control tick after the other lands", "s", ge=0.0, cli=False,
     )  # fmt: skip
     inner_step_height: float = param(
         0.03, "standing: swing apex of that first sideways step in", "m", ge=0.0, cli=False

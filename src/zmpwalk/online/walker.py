@@ -218,6 +218,7 @@ class OnlineWalker:
         self._nominal = (self._n_ds, self._n_ss)
         self._rec = self._rec_walk = self._nominal
         self._n_lead = self._n_inner = 1
+        self._n_inner_ds = self._n_ds
         if recovery is not None:
             self._n_lead = _check_period_multiple(
                 "recovery.min_landing_time", recovery.min_landing_time, "sampling_period", T
@@ -234,6 +235,10 @@ class OnlineWalker:
             self._n_inner = _check_period_multiple(
                 "recovery.inner_single_support", recovery.inner_single_support, "sampling_period", T
             )
+            self._n_inner_ds = _check_period_multiple(
+                "recovery.inner_double_support", recovery.inner_double_support,
+                "sampling_period", T, least=0,
+            )  # fmt: skip
             self._rec_walk = (
                 n_ds,
                 _check_period_multiple(
@@ -260,6 +265,7 @@ class OnlineWalker:
         self._z_coef: np.ndarray | None = None  # z quintic after a retimed swing
         self._z_t0 = 0
         self._apex: float | None = None  # [m] this swing's apex (None: step_height)
+        self._ds_after: int | None = None  # double support after this swing (samples)
         self._z_rise = 0.0  # [m] a lengthened swing's lift over its quintic (at mid-time)
         self.recovery_steps: list[RecoveryStep] = []
         """every recovery step that landed, in order"""
@@ -507,6 +513,7 @@ class OnlineWalker:
         self._end_phase()
         self._pl = self._n_inner * self._s
         self._apex = rc.inner_step_height
+        self._ds_after = self._n_inner_ds
         self._zmp_onto_stance()
 
     def _zmp_onto_stance(self) -> None:
@@ -534,6 +541,8 @@ class OnlineWalker:
             quick = rc.quick_outward and self._towards_stance(d, err)
             first = not self._recovering
             self._begin_recovery("walking", quick=quick)
+            if quick and first:  # the swing lands beside the stance foot, which steps out
+                self._ds_after = self._n_inner_ds
             if self._kind == "ss" and self._pl is not None:
                 # land at most the recovery single support from lift-off and, at the
                 # first trigger, at least min_landing_time from now (quick steps: one
@@ -572,6 +581,7 @@ class OnlineWalker:
 
     def _end_recovery(self) -> None:
         self._recovering = 0
+        self._ds_after = None
         self._quick = False
         self._n_ds, self._n_ss = self._nominal
 
@@ -669,10 +679,13 @@ class OnlineWalker:
             self._kind = "ds"
             self._from_mid = False
             self._pk, self._pl = 0, self._n_ds * s
+            quick, self._ds_after = self._ds_after, None
             if stand:
                 self._stand()
             elif self._command == (0.0, 0.0, 0.0) and self._side_by_side(old_stance, new):
                 self._mode = "stopping"
+            elif quick is not None:  # landed beside the loaded foot, which steps out
+                self._pl = quick * s
         elif self._mode == "walking":
             self._kind = "ss"
             self._pk, self._pl = 0, self._n_ss * s
@@ -790,15 +803,19 @@ class OnlineWalker:
                 K = 3  # the landing is one sample away: keep it where it was planned
         land: list[int] = []
         m = 1
+        nd_next = nd if self._ds_after is None else self._ds_after
         while len(out) < N:
             out += [ss(m)] * min(remaining_ss, N - len(out))
             remaining_ss = ns
             if len(out) >= N:
                 break
             land.append(len(out))
-            for i in range(nd):
+            nd_now, nd_next = nd_next, nd
+            for i in range(nd_now):
                 if len(out) < N:
-                    out.append(ds(m, m + 1, ((m, 1.0),), ((m + 1, 1.0),), i / nd, (i + 1) / nd))
+                    out.append(
+                        ds(m, m + 1, ((m, 1.0),), ((m + 1, 1.0),), i / nd_now, (i + 1) / nd_now)
+                    )
             m += 1
         return out, K, land
 
