@@ -12,8 +12,9 @@ foot has stepped beside it; the ankle holds the capture point at the loaded sole
 outer edge meanwhile; two-stage: the ZMP on the inward sole during the outward swing).
 Run by hand:
 ``.venv/bin/python bench/bench_recovery.py [standing] [scan] [times] [walking] [grid] [theory]
-[bounds] [FIELD=VALUE ...] [shift=S]`` (RecoveryConfig overrides; ``shift``: the grid's
-pushes S seconds later)
+[bounds] [FIELD=VALUE ...] [shift=S] [robot=NAME]`` (RecoveryConfig overrides; ``shift``: the
+grid's pushes S seconds later; ``robot``: another robot than the bundled one, its servo
+gains)
 (a few minutes on one core).
 """
 
@@ -31,7 +32,7 @@ from zmpwalk.online.live import WalkerTargets
 from zmpwalk.online.walker import OnlineWalker
 from zmpwalk.robots import load_robot
 from zmpwalk.simulation.closed_loop import Push, simulate_source
-from zmpwalk.simulation.mujoco_model import build_mujoco
+from zmpwalk.simulation.mujoco_model import SimulationConfig, build_mujoco
 
 LIFT = 0.6 + 3 * 0.8
 """[s] a lift-off of the walk at 0.2 m/s: 0.6 s transfer, steps every 0.8 s (0.7 + 0.1)"""
@@ -162,9 +163,13 @@ def acceptance_over_push_times(run) -> None:
 
 
 def main() -> None:
-    robot = load_robot("bundled")
-    mj = build_mujoco(robot)
+    # robot=NAME (default bundled): the robot whose pushes to measure, with its servo gains
+    name = next((a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("robot=")), "bundled")
+    sys.argv = [a for a in sys.argv if not a.startswith("robot=")]
+    robot = load_robot(name)
     d = robot.description
+    physics = SimulationConfig(kp=d.servo_kp, kd=d.servo_kd)
+    mj = build_mujoco(robot, physics)
     qp = QpMpcConfig(com_height=d.com_height)
     sole = d.soles["left"].shape
     omega = math.sqrt(9.81 / d.com_height)
@@ -184,7 +189,7 @@ def main() -> None:
             CommandSchedule.constant(vx, 0.0, 0.0), duration, qp, sole=sole,
             limits=d.step_limits(), recovery=RecoveryConfig(stepping=stepping, **overrides),
         )  # fmt: skip
-        log = simulate_source(src, robot, ControllerConfig(), pushes=(push,), mj=mj)
+        log = simulate_source(src, robot, ControllerConfig(), physics, pushes=(push,), mj=mj)
         return log, src
 
     def largest(vx, duration, t, direction, stepping, hi=60.0):

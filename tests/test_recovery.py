@@ -204,6 +204,32 @@ def test_walking_push_caught_then_the_walker_stands_and_resumes_the_command(bund
     assert ahead > 0.1  # walking on along the command
 
 
+def test_walking_recovery_that_ends_uncaught_stands_before_walking_on(bundled, mj):
+    """25 N s towards -y late in a right single support at 0.2 m/s: the recovery's
+    steps run out (``steps`` landings without a new trigger) before a landing puts the
+    capture point stand_margin inside the feet. Walking on at once from that stance
+    (stand_after_steps off), the first nominal single support lets the capture point
+    run away: a fall. With it the walker stands after the last recovery landing, the
+    command on hold (the standing trigger may step again meanwhile), and walks on once
+    settled."""
+    push = (Push(0.6 + 3 * 0.8 + 0.5, 25.0, "-y"),)
+    off = live(bundled, 0.2, 8.0, stand_after_steps=False)
+    assert simulate_source(off, bundled, pushes=push, mj=mj).fell
+    assert not off.walker.recovery_stands  # fell without a catch to stand on
+    src = live(bundled, 0.2, 8.0)
+    log = simulate_source(src, bundled, pushes=push, mj=mj)
+    assert not log.fell
+    w, rc = src.walker, RecoveryConfig()
+    stand = w.recovery_stands[0]
+    last = [s for s in w.recovery_steps if s.t_land <= stand.t_start + 1e-9]
+    assert last[-1].t_land == pytest.approx(stand.t_start)  # right at a recovery landing
+    print(w.recovery_stands)
+    final = w.recovery_stands[-1]
+    assert final.ended == "settled" and final.t_end - final.t_start >= rc.stand_time - 1e-9
+    k1 = round(final.t_end / 0.005)
+    assert log.com_true[-1, 0] - log.com_true[k1, 0] > 0.1  # walking on along the command
+
+
 @pytest.mark.parametrize("direction", ["y", "-y"])
 def test_standing_sideways_push_against_the_two_step_capture_bound(bundled, mj, direction):
     """Pushed sideways, the unloaded foot lifts at once and steps in beside the loaded

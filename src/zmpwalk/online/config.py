@@ -181,7 +181,8 @@ class RecoveryConfig(Config):
     ``steps`` landings without a new trigger (the interrupted swing's included), or at
     a landing that leaves the capture point ``stand_margin`` inside both feet's polygon:
     then (``stand_after_capture``) the walker stands on its feet as they landed, holds
-    the command and takes it up again once settled (``stand_time``, ``resume_radius``). A
+    the command and takes it up again once settled (``stand_time``, ``resume_radius``);
+    it stands after the ``steps``-th landing too (``stand_after_steps``). A
     standing step starts from rest beside the other foot and is short, so it can be
     quick; pushed sideways, the unloaded foot lifts at the trigger and steps in beside
     the loaded one in ``inner_single_support`` (low: ``inner_step_height``), then the
@@ -256,6 +257,11 @@ class RecoveryConfig(Config):
         True, "walking: once a recovery step lands with the capture point stand_margin "
         "inside both feet's polygon, stand on them, the command on hold, until settled",
         cli=False,
+    )  # fmt: skip
+    stand_after_steps: bool = param(
+        True, "walking, with stand_after_capture: stand after the last recovery step too "
+        "when no landing put the capture point stand_margin inside (the command resumes "
+        "once settled; a standing recovery steps first if need be)", cli=False,
     )  # fmt: skip
     stand_margin: float | None = param(
         None, "walking: how far inside both feet's polygon a recovery step must land the "

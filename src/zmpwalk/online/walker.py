@@ -253,6 +253,9 @@ class OnlineWalker:
         recovery steps (``RecoveryConfig.capture_margin``, or 0.05 m, at most a quarter of
         this sole's length)"""
         self.stand_margin = _stand_margin(recovery, self.sole, self.capture_margin)
+        self._stand_last = (
+            recovery is not None and recovery.stand_after_steps and self.stand_margin < math.inf
+        )  # the last recovery step ends in a stand, caught or not
         """[m] how far inside both feet's polygon a recovery step lands the capture point
         to end the recovery standing (``RecoveryConfig.stand_margin``, or its
         ``stand_depth`` of half this sole's length; inf: no stand)"""
@@ -669,7 +672,7 @@ class OnlineWalker:
                 )
                 if self._command != (0.0, 0.0, 0.0):
                     self._recovering -= 1
-                    stand = self._captured()
+                    stand = self._captured() or (not self._recovering and self._stand_last)
                     if not self._recovering or stand:
                         self._end_recovery()
             self._z_coef = None
