@@ -165,7 +165,7 @@ def acceptance_over_push_times(run) -> None:
 def main() -> None:
     # robot=NAME (default bundled): the robot whose pushes to measure, with its servo gains
     name = next((a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("robot=")), "bundled")
-    sys.argv = [a for a in sys.argv if not a.startswith("robot=")]
+    args = [a for a in sys.argv[1:] if not a.startswith("robot=")]
     robot = load_robot(name)
     d = robot.description
     physics = SimulationConfig(kp=d.servo_kp, kd=d.servo_kd)
@@ -178,7 +178,7 @@ def main() -> None:
     # min_landing_time=0.1 (the comparison columns of docs/simulation.md)
     overrides = {
         k: (v.lower() == "true") if v.lower() in ("true", "false") else float(v)
-        for k, v in (a.split("=", 1) for a in sys.argv[1:] if "=" in a)
+        for k, v in (a.split("=", 1) for a in args if "=" in a)
     }
     # grid: every push later by shift [s] (the count's spread between shifted grids is
     # its noise: compare settings on several)
@@ -202,7 +202,7 @@ def main() -> None:
                 lo = mid
         return lo
 
-    only = [a for a in sys.argv[1:] if "=" not in a] or [
+    only = [a for a in args if "=" not in a] or [
         "standing", "scan", "times", "walking", "grid", "theory", "bounds"
     ]  # fmt: skip
     if "times" in only:

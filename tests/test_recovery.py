@@ -223,7 +223,6 @@ def test_walking_recovery_that_ends_uncaught_stands_before_walking_on(bundled, m
     stand = w.recovery_stands[0]
     last = [s for s in w.recovery_steps if s.t_land <= stand.t_start + 1e-9]
     assert last[-1].t_land == pytest.approx(stand.t_start)  # right at a recovery landing
-    print(w.recovery_stands)
     final = w.recovery_stands[-1]
     assert final.ended == "settled" and final.t_end - final.t_start >= rc.stand_time - 1e-9
     k1 = round(final.t_end / 0.005)

@@ -188,10 +188,11 @@ class RecoveryConfig(Config):
     the loaded one in ``inner_single_support`` (low: ``inner_step_height``), then the
     loaded one steps out after ``inner_double_support``. A walking one cuts a swing
     under way, and cutting it to one MPC sample asks the swing foot for hundreds of
-    m/s^2 and lands hard, so it is slower. A walking push out past the stance foot, where the swing foot cannot go, is
-    met with the quick standing timing instead: the swing lands beside the stance foot
-    and the stance foot steps out after ``inner_double_support``
-    (bisection figures and capture bounds in docs/simulation.md).
+    m/s^2 and lands hard, so it is slower. A walking push out past the stance foot,
+    where the swing foot cannot go, is met with the quick standing timing instead: the
+    swing lands beside the stance foot and the stance foot steps out after
+    ``inner_double_support`` (bisection figures and capture bounds in
+    docs/simulation.md).
     """
 
     stepping: bool = param(

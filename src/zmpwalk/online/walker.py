@@ -253,12 +253,12 @@ class OnlineWalker:
         recovery steps (``RecoveryConfig.capture_margin``, or 0.05 m, at most a quarter of
         this sole's length)"""
         self.stand_margin = _stand_margin(recovery, self.sole, self.capture_margin)
-        self._stand_last = (
-            recovery is not None and recovery.stand_after_steps and self.stand_margin < math.inf
-        )  # the last recovery step ends in a stand, caught or not
         """[m] how far inside both feet's polygon a recovery step lands the capture point
         to end the recovery standing (``RecoveryConfig.stand_margin``, or its
         ``stand_depth`` of half this sole's length; inf: no stand)"""
+        self._stand_last = (
+            recovery is not None and recovery.stand_after_steps and self.stand_margin < math.inf
+        )  # the last recovery step ends in a stand, caught or not
         self.omega = math.sqrt(cfg.gravity / cfg.com_height)
         self._estimate: CoMState | None = None
         self._recovering = 0  # recovery steps left (0: none)
@@ -682,13 +682,13 @@ class OnlineWalker:
             self._kind = "ds"
             self._from_mid = False
             self._pk, self._pl = 0, self._n_ds * s
-            quick, self._ds_after = self._ds_after, None
+            inner_ds, self._ds_after = self._ds_after, None
             if stand:
                 self._stand()
             elif self._command == (0.0, 0.0, 0.0) and self._side_by_side(old_stance, new):
                 self._mode = "stopping"
-            elif quick is not None:  # landed beside the loaded foot, which steps out
-                self._pl = quick * s
+            elif inner_ds is not None:  # landed beside the loaded foot, which steps out
+                self._pl = inner_ds * s
         elif self._mode == "walking":
             self._kind = "ss"
             self._pk, self._pl = 0, self._n_ss * s
