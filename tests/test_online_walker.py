@@ -266,7 +266,8 @@ def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
 
 def test_recovery_thresholds_that_could_not_act_are_refused() -> None:
     """A step starts only at a replan from the estimate, so a step threshold below the
-    feedback threshold would act as that one; a trigger margin must lie inside."""
+    feedback threshold would act as that one; a trigger margin must lie inside; a
+    heel and toe margin must leave some sole length."""
     from zmpwalk.online.config import RecoveryConfig
 
     with pytest.raises(InvalidParameter, match=r"feedback_threshold = 0\.02 m") as info:
@@ -277,6 +278,11 @@ def test_recovery_thresholds_that_could_not_act_are_refused() -> None:
             RecoveryConfig(capture_margin=margin)
         assert info.value.field == "capture_margin"
     RecoveryConfig(step_threshold=0.02, capture_margin=0.01)
+    most = 0.5 * SOLE_L - QpMpcConfig().zmp_margin  # 0.109 m: no sole length left
+    with pytest.raises(InvalidParameter, match=r"0\.109 m") as info:
+        OnlineWalker(recovery=RecoveryConfig(heel_toe_margin=most))
+    assert info.value.field == "recovery.heel_toe_margin"
+    OnlineWalker(recovery=RecoveryConfig(heel_toe_margin=most - 0.001))
 
 
 @pytest.mark.parametrize("field", ["position", "velocity"])
@@ -439,6 +445,43 @@ def test_standing_recovery_step_of_one_sample(single_support) -> None:
     first = w.recovery_steps[0]
     assert first.t_land - t0 == pytest.approx(0.1 + single_support, abs=0.006)
     assert first.x > 0.05
+
+
+def _recovery_zmp_inside(heel_toe_margin: float, shortened: float) -> list[float]:
+    """Pushed back standing (capture point 0.16 m behind the feet, past their heels): the
+    distance [m] of the plan's ZMP c - c''/omega^2 inside the soles in contact (double
+    support: scipy's hull of both), each shortened by ``shortened`` [m] at heel and toe,
+    at every tick of the recovery."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    w = OnlineWalker(recovery=RecoveryConfig(heel_toe_margin=heel_toe_margin))
+    for _ in range(20):
+        w.update()
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([-0.6, 0.0])))
+    inside = []
+    for _ in range(int(1.5 / 0.005)):
+        st = w.state
+        tick = w.update()
+        w.observe(CoMState(st[0], st[1]))
+        if not w.recovering:
+            continue
+        feet = {"left": [tick.left_foot], "right": [tick.right_foot]}.get(
+            tick.phase, [tick.left_foot, tick.right_foot]
+        )
+        corners = np.vstack([sole_corners(f, SOLE_L - 2.0 * shortened, SOLE_W) for f in feet])
+        inside.append(margin_inside(tick.zmp, corners))
+    assert len(w.recovery_steps) >= 2 and len(inside) > 40
+    return inside
+
+
+@pytest.mark.parametrize("margin", [0.01, 0.03])
+def test_standing_recovery_forward_or_back_keeps_the_zmp_off_heels_and_toes(margin) -> None:
+    """Pushed back standing, the recovery's plan keeps its ZMP ``heel_toe_margin`` from
+    the soles' heels and toes at every tick; without the margin it goes past that bound
+    (to the heel edge itself, less zmp_margin)."""
+    assert min(_recovery_zmp_inside(margin, margin)) >= -1e-6
+    assert min(_recovery_zmp_inside(0.0, margin)) < -0.5 * margin
 
 
 def _sole_contains(foot: np.ndarray, sole, point: np.ndarray, tol: float = 1e-9) -> bool:

@@ -302,6 +302,23 @@ def test_standing_survives_32_n_s_along_x_and_34_along_y(bundled, mj, direction,
     assert speed.max() < 0.1  # back at rest
 
 
+def test_standing_backward_32_n_s_survives_at_push_times_the_heel_edge_loses(bundled, mj):
+    """32 N s along -x at four push times where, with the plan's ZMP allowed to the heel
+    edge (heel_toe_margin 0), both soles rock back on their heels after the capture
+    and the robot falls at most of them: the default 0.01 m heel and toe margin leaves
+    the stabilizer room to act, and the robot survives and comes back to rest."""
+    fell = {0.0: 0, None: 0}
+    for t in (1.07, 1.10, 1.13, 1.19):
+        for margin in fell:
+            extra = {} if margin is None else {"heel_toe_margin": margin}
+            src = live(bundled, 0.0, 7.0, **extra)
+            log = simulate_source(src, bundled, pushes=(Push(t, 32.0, "-x"),), mj=mj)
+            fell[margin] += log.fell or src.walker.mode != "standing"
+    print(f"fell at the heel edge {fell[0.0]} of 4, with the margin {fell[None]}")
+    assert fell[None] == 0
+    assert fell[0.0] >= 2
+
+
 def test_small_push_no_step_as_the_capture_point_predicts(bundled, mj):
     J = 0.15 * bundled.mass
     omega = math.sqrt(9.81 / bundled.description.com_height)
