@@ -12,9 +12,9 @@ foot has stepped beside it; the ankle holds the capture point at the loaded sole
 outer edge meanwhile; two-stage: the ZMP on the inward sole during the outward swing).
 Run by hand:
 ``.venv/bin/python bench/bench_recovery.py [standing] [scan] [times] [walking] [grid] [theory]
-[bounds] [FIELD=VALUE ...] [shift=S] [robot=NAME]`` (RecoveryConfig overrides; ``shift``: the
-grid's pushes S seconds later; ``robot``: another robot than the bundled one, its servo
-gains)
+[bounds] [FIELD=VALUE ...] [shift=S] [robot=NAME]`` (RecoveryConfig overrides, and
+``stance_heading=false`` for the estimator's; ``shift``: the grid's pushes S seconds
+later; ``robot``: another robot than the bundled one, its servo gains)
 (a few minutes on one core).
 """
 
@@ -26,6 +26,7 @@ import sys
 import numpy as np
 
 from zmpwalk.balance.controller import ControllerConfig
+from zmpwalk.balance.state_estimation import EstimatorConfig
 from zmpwalk.online.commands import CommandSchedule
 from zmpwalk.online.config import QpMpcConfig, RecoveryConfig
 from zmpwalk.online.live import WalkerTargets
@@ -183,13 +184,16 @@ def main() -> None:
     # grid: every push later by shift [s] (the count's spread between shifted grids is
     # its noise: compare settings on several)
     shift = float(overrides.pop("shift", 0.0))
+    # stance_heading=false: the estimate's heading from the IMU (EstimatorConfig)
+    heading = EstimatorConfig(stance_heading=bool(overrides.pop("stance_heading", True)))
+    controller = ControllerConfig(estimator=heading)
 
     def run(vx, duration, push, stepping):
         src = WalkerTargets(
             CommandSchedule.constant(vx, 0.0, 0.0), duration, qp, sole=sole,
             limits=d.step_limits(), recovery=RecoveryConfig(stepping=stepping, **overrides),
         )  # fmt: skip
-        log = simulate_source(src, robot, ControllerConfig(), physics, pushes=(push,), mj=mj)
+        log = simulate_source(src, robot, controller, physics, pushes=(push,), mj=mj)
         return log, src
 
     def largest(vx, duration, t, direction, stepping, hi=60.0):

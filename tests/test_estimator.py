@@ -196,6 +196,56 @@ def test_kinematic_estimate_is_the_pose_whose_imu_reads_so(request, name: str) -
             np.testing.assert_allclose(out.sole_rotations[i], M.rotation, atol=1e-12)
 
 
+def _turned(robot, q: np.ndarray, about: np.ndarray, angle: float) -> np.ndarray:
+    """``q`` with the whole robot turned by ``angle`` [rad] about the vertical through
+    the world point ``about`` (pinocchio's SE3 composed here)."""
+    c, s = math.cos(angle), math.sin(angle)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    root = pin.XYZQUATToSE3(q[:7])
+    turned = pin.SE3(Rz @ root.rotation, about + Rz @ (root.translation - about))
+    out = q.copy()
+    out[:7] = pin.SE3ToXYZQUAT(turned)
+    return out
+
+
+@pytest.mark.parametrize("name", ["bundled", "talos"])
+def test_kinematic_estimate_anchored_on_the_stance_soles_planned_yaw(request, name) -> None:
+    """Given the stance sole's planned yaw 0.3 rad off the one the IMU and encoders give
+    it, the estimate is the robot turned about the vertical through that sole until the
+    sole has the planned yaw (pinocchio FK of the turned configuration): CoM and both
+    soles, tilts kept. ``com_at`` with the other sole as anchor, at a position and yaw of
+    its own, is the CoM of the robot turned and moved onto that anchor."""
+    robot = request.getfixturevalue(name)
+    m, d = robot.model, robot.model.createData()
+    est = KinematicEstimator(robot)
+    rng = np.random.default_rng(3)
+    imu, ids = robot.imu_frame_id, robot.sole_frame_ids
+    for _ in range(4):
+        q = _posture(robot, rng, 0.25)
+        pin.framesForwardKinematics(m, d, q)
+        R_imu = d.oMf[imu].rotation.copy()
+        left, right = d.oMf[ids["left"]].copy(), d.oMf[ids["right"]].copy()
+        yaw = math.atan2(left.rotation[1, 0], left.rotation[0, 0])
+        out = est.estimate(q[7:], R_imu, "left", left.translation.copy(), yaw + 0.3)
+        q2 = _turned(robot, q, left.translation, 0.3)
+        pin.framesForwardKinematics(m, d, q2)
+        np.testing.assert_allclose(out.com, pin.centerOfMass(m, d, q2), atol=1e-9)
+        for i, side in enumerate(("left", "right")):
+            M = d.oMf[ids[side]]
+            np.testing.assert_allclose(out.sole_positions[i], M.translation, atol=1e-9)
+            np.testing.assert_allclose(out.sole_rotations[i], M.rotation, atol=1e-9)
+        assert abs(M.rotation[2, 2] - right.rotation[2, 2]) < 1e-9  # the tilt kept
+        # the right sole as anchor, placed at p with the yaw its own + 0.2 rad
+        p = right.translation + np.array([0.05, -0.02, 0.0])
+        ryaw = math.atan2(right.rotation[1, 0], right.rotation[0, 0])
+        q3 = _turned(robot, q, right.translation, 0.2)
+        q3[:3] += p - right.translation
+        pin.framesForwardKinematics(m, d, q3)
+        np.testing.assert_allclose(
+            est.com_at("right", p, ryaw + 0.2), pin.centerOfMass(m, d, q3), atol=1e-9
+        )
+
+
 def test_orientation_crossover_beyond_one_tick_correction_is_refused() -> None:
     """With the gyro still, a small error obeys e <- (1 - 2 pi f_c dt) e (computed here,
     pinocchio's exp/log): at f_c = 1 / (2 pi dt) the filter lands on the reading in one

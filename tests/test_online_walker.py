@@ -266,8 +266,7 @@ def test_recovery_times_off_the_mpc_samples_are_refused() -> None:
 
 def test_recovery_thresholds_that_could_not_act_are_refused() -> None:
     """A step starts only at a replan from the estimate, so a step threshold below the
-    feedback threshold would act as that one; a trigger margin must lie inside; a
-    heel and toe margin must leave some sole length."""
+    feedback threshold would act as that one; a trigger margin must lie inside."""
     from zmpwalk.online.config import RecoveryConfig
 
     with pytest.raises(InvalidParameter, match=r"feedback_threshold = 0\.02 m") as info:
@@ -278,11 +277,6 @@ def test_recovery_thresholds_that_could_not_act_are_refused() -> None:
             RecoveryConfig(capture_margin=margin)
         assert info.value.field == "capture_margin"
     RecoveryConfig(step_threshold=0.02, capture_margin=0.01)
-    most = 0.5 * SOLE_L - QpMpcConfig().zmp_margin  # 0.109 m: no sole length left
-    with pytest.raises(InvalidParameter, match=r"0\.109 m") as info:
-        OnlineWalker(recovery=RecoveryConfig(heel_toe_margin=most))
-    assert info.value.field == "recovery.heel_toe_margin"
-    OnlineWalker(recovery=RecoveryConfig(heel_toe_margin=most - 0.001))
 
 
 @pytest.mark.parametrize("field", ["position", "velocity"])
@@ -445,43 +439,6 @@ def test_standing_recovery_step_of_one_sample(single_support) -> None:
     first = w.recovery_steps[0]
     assert first.t_land - t0 == pytest.approx(0.1 + single_support, abs=0.006)
     assert first.x > 0.05
-
-
-def _recovery_zmp_inside(heel_toe_margin: float, shortened: float) -> list[float]:
-    """Pushed back standing (capture point 0.16 m behind the feet, past their heels): the
-    distance [m] of the plan's ZMP c - c''/omega^2 inside the soles in contact (double
-    support: scipy's hull of both), each shortened by ``shortened`` [m] at heel and toe,
-    at every tick of the recovery."""
-    from zmpwalk.online.config import RecoveryConfig
-
-    w = OnlineWalker(recovery=RecoveryConfig(heel_toe_margin=heel_toe_margin))
-    for _ in range(20):
-        w.update()
-    st = w.state
-    w.observe(CoMState(st[0], st[1] + np.array([-0.6, 0.0])))
-    inside = []
-    for _ in range(int(1.5 / 0.005)):
-        st = w.state
-        tick = w.update()
-        w.observe(CoMState(st[0], st[1]))
-        if not w.recovering:
-            continue
-        feet = {"left": [tick.left_foot], "right": [tick.right_foot]}.get(
-            tick.phase, [tick.left_foot, tick.right_foot]
-        )
-        corners = np.vstack([sole_corners(f, SOLE_L - 2.0 * shortened, SOLE_W) for f in feet])
-        inside.append(margin_inside(tick.zmp, corners))
-    assert len(w.recovery_steps) >= 2 and len(inside) > 40
-    return inside
-
-
-@pytest.mark.parametrize("margin", [0.01, 0.03])
-def test_standing_recovery_forward_or_back_keeps_the_zmp_off_heels_and_toes(margin) -> None:
-    """Pushed back standing, the recovery's plan keeps its ZMP ``heel_toe_margin`` from
-    the soles' heels and toes at every tick; without the margin it goes past that bound
-    (to the heel edge itself, less zmp_margin)."""
-    assert min(_recovery_zmp_inside(margin, margin)) >= -1e-6
-    assert min(_recovery_zmp_inside(0.0, margin)) < -0.5 * margin
 
 
 def _sole_contains(foot: np.ndarray, sole, point: np.ndarray, tol: float = 1e-9) -> bool:
@@ -696,6 +653,38 @@ def test_a_walking_recovery_that_catches_the_capture_point_stands_then_resumes(o
     least = rc.stand_time if settled else 4.0 * rc.stand_time
     assert least - 1e-9 <= stand.t_end - t0 <= least + w.config.sampling_period + 1e-9
     assert w.mode == "walking" and w.active_command == (0.2, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("after_steps", [True, False])
+def test_a_walking_recovery_whose_steps_run_out_uncaught_stands(after_steps) -> None:
+    """Pushed sideways (a measured +0.4 m/s) in a single support, then fed its own plan:
+    no new trigger, and with stand_margin just short of the depth of two soles side by
+    side no landing catches the capture point. The recovery ends after ``steps``
+    landings; with stand_after_steps the walker stands at the last of them, the command
+    on hold; without it, it walks on."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    rc = RecoveryConfig(stand_margin=0.1095, stand_after_steps=after_steps)
+    w = OnlineWalker(recovery=rc)
+    w.set_command(0.2, 0.0, 0.0)
+    for _ in range(int(3.0 / 0.005)):
+        w.update()
+    while w.phase == "double":
+        w.update()
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4])))
+    for _ in range(int(3.0 / 0.005)):
+        st = w.state
+        w.update()
+        w.observe(CoMState(st[0], st[1]))
+        if not w.recovering:
+            break
+    assert len(w.triggers) == 1 and len(w.recovery_steps) == rc.steps
+    if after_steps:
+        assert len(w.recovery_stands) == 1 and w.command_on_hold
+        assert w.recovery_stands[0].t_start == pytest.approx(w.recovery_steps[-1].t_land)
+    else:
+        assert not w.recovery_stands and not w.command_on_hold and w.mode == "walking"
 
 
 def test_commands_set_while_standing_after_a_recovery() -> None:

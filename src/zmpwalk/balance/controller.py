@@ -231,6 +231,11 @@ class BalanceController:
             cfg.gains, omega, self.delay * self.dt, self.dt, cfg.servo_lag, cfg.zmp_filter
         )
 
+    def _yaw(self, anchor: Anchor) -> float | None:
+        """The estimator's heading anchor: the stance sole's planned yaw [rad] (None: the
+        IMU's heading, ``EstimatorConfig.stance_heading`` off)."""
+        return anchor.stance_yaw if self.config.estimator.stance_heading else None
+
     def _land_flat(
         self,
         soles: dict[str, SoleTarget],
@@ -271,7 +276,9 @@ class BalanceController:
         anchor_k = self._anchors[k] = self.source.anchor(k)
         anchor = self._anchors.get(j, anchor_k)
         R_imu = self.orientation.update(meas.imu_rotation, meas.gyro)
-        est = self.estimator.estimate(meas.joints, R_imu, anchor.support, anchor.stance_sole)
+        est = self.estimator.estimate(
+            meas.joints, R_imu, anchor.support, anchor.stance_sole, self._yaw(anchor)
+        )
         prev = self._prev_anchor
         if (
             self.com_filter is not None
@@ -284,7 +291,8 @@ class BalanceController:
             # the anchor moved to another sole (or print): the kinematic CoM jumps by
             # the new sole's offset from where the old anchor puts it; the filter's
             # state moves with it, so the jump does not read as a velocity
-            self.com_filter.shift(est.com - self.estimator.com_at(prev.support, prev.stance_sole))
+            before = self.estimator.com_at(prev.support, prev.stance_sole, self._yaw(prev))
+            self.com_filter.shift(est.com - before)
         self._prev_anchor = anchor
         zmp = self.zmp_estimator.measure(
             meas.forces, meas.torques, est.sole_positions, est.sole_rotations

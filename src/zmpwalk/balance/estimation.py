@@ -6,6 +6,7 @@ Wrenches are (force [N], moment [N m]). Per-foot arrays have two rows: left, rig
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -173,7 +174,11 @@ class KinematicEstimator:
     torso joints), R_root = R_imu R_ri(q)^T each tick, R_ri(q) the IMU frame's rotation in
     the root link at the measured joint angles (forward kinematics). The base position
     is chosen so that the stance sole sits at its known world position (the planned
-    footprint: the stance foot is assumed not to slip).
+    footprint: the stance foot is assumed not to slip). Given the stance sole's planned
+    yaw, the whole estimate is also turned about the vertical so that the sole has it
+    (the foot is assumed not to turn either): the CoM and the other sole are then placed
+    relative to the stance sole as the joints place them, in the plan's frame, whatever
+    yaw the IMU reads; tilts are the IMU's.
     """
 
     def __init__(self, robot: RobotModel) -> None:
@@ -191,9 +196,11 @@ class KinematicEstimator:
         elif imu is not None:
             self._imu_in_root = m.frames[imu].placement.rotation
         self._sole_ids = [robot.sole_frame_ids[s] for s in SIDES]
-        # the last estimate with the base at the origin: CoM (3,) and sole positions (2, 3)
+        # the last kinematics with the base at the origin: CoM (3,), sole positions (2, 3)
+        # and rotations (2, 3, 3), the base oriented by the IMU
         self._com = np.zeros(3)
         self._positions = np.zeros((2, 3))
+        self._rotations = np.array([np.eye(3)] * 2)
 
     def estimate(
         self,
@@ -201,9 +208,11 @@ class KinematicEstimator:
         imu_rotation: np.ndarray,
         stance: str,
         stance_sole_position: np.ndarray,
+        stance_yaw: float | None = None,
     ) -> KinematicEstimate:
         """The estimate from the encoders ``joints`` [rad], the IMU frame's orientation
-        ``imu_rotation`` (IMU -> world) and the stance sole's world position [m]."""
+        ``imu_rotation`` (IMU -> world), the stance sole's world position [m] and its
+        planned yaw [rad] (world; None: the heading is the IMU's)."""
         m, d = self.model, self.data
         q = np.empty(m.nq)
         q[:3] = 0.0
@@ -221,14 +230,27 @@ class KinematicEstimator:
             R_base = imu_rotation @ R_ri.T
             q[3:7] = pin.Quaternion(R_base).coeffs()
             com, positions, rotations = R_base @ com, positions @ R_base.T, R_base @ rotations
+        self._com, self._positions, self._rotations = com, positions, rotations
+        Rz = self._heading(stance, stance_yaw)
+        com, positions, rotations = Rz @ com, positions @ Rz.T, Rz @ rotations
+        q[3:7] = pin.Quaternion(Rz @ R_base).coeffs()
         # every point shifts by the same translation, the one that puts the stance sole
         # where it stands
-        self._com, self._positions = com, positions
         shift = stance_sole_position - positions[SIDES.index(stance)]
         q[:3] = shift
         return KinematicEstimate(
             q=q, com=com + shift, sole_positions=positions + shift, sole_rotations=rotations
         )
+
+    def _heading(self, stance: str, stance_yaw: float | None) -> np.ndarray:
+        """The rotation about world z (3, 3) that gives the last kinematics' ``stance``
+        sole the yaw ``stance_yaw`` [rad] (None: identity)."""
+        if stance_yaw is None:
+            return np.eye(3)
+        R = self._rotations[SIDES.index(stance)]
+        a = stance_yaw - math.atan2(R[1, 0], R[0, 0])
+        c, s = math.cos(a), math.sin(a)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
     def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM (3,), sole positions (2, 3) and rotations (2, 3, 3) at ``q``, base at the origin."""
@@ -242,7 +264,12 @@ class KinematicEstimator:
             rotations[i] = M.rotation
         return com, positions, rotations
 
-    def com_at(self, stance: str, stance_sole_position: np.ndarray) -> np.ndarray:
+    def com_at(
+        self, stance: str, stance_sole_position: np.ndarray, stance_yaw: float | None = None
+    ) -> np.ndarray:
         """The last estimate's CoM with another anchor: what :meth:`estimate` of the same
-        readings returns with ``stance`` standing at ``stance_sole_position``."""
-        return self._com + (stance_sole_position - self._positions[SIDES.index(stance)])
+        readings returns with ``stance`` standing at ``stance_sole_position`` with the
+        planned yaw ``stance_yaw``."""
+        Rz = self._heading(stance, stance_yaw)
+        sole = Rz @ self._positions[SIDES.index(stance)]
+        return Rz @ self._com + (stance_sole_position - sole)

@@ -180,6 +180,11 @@ class EstimatorConfig(Config):
         2.0, "crossover of the gyro/orientation complementary filter (0: the IMU reading as is)",
         "Hz", ge=0.0, cli=False,
     )  # fmt: skip
+    stance_heading: bool = param(
+        True, "the estimate's heading from the stance sole's planned yaw, as its position "
+        "from the planned print (the stance foot assumed not to turn; off: the IMU's yaw)",
+        cli=False,
+    )  # fmt: skip
     com_filter: bool = param(
         True, "estimate the CoM (position, velocity) with the pendulum Kalman filter", cli=False
     )

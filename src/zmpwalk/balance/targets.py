@@ -29,6 +29,8 @@ class Anchor(NamedTuple):
     """'left' or 'right'"""
     stance_sole: np.ndarray
     """planned world position of that sole (x, y, 0) [m], (3,)"""
+    stance_yaw: float | None = None
+    """planned world yaw of that sole [rad] (None: the estimate takes the IMU's heading)"""
 
 
 class TickTargets(NamedTuple):
@@ -92,12 +94,14 @@ class PatternTargets:
         self.t = pattern.t
         self.sides = base_limb_sides(pattern.phase)
         self._n = pattern.t.shape[0]
-        self._stance = np.array(
+        stance = np.array(
             [
-                [*(pattern.left_foot[k] if side == "left" else pattern.right_foot[k])[:2], 0.0]
+                pattern.left_foot[k] if side == "left" else pattern.right_foot[k]
                 for k, side in enumerate(self.sides)
             ]
-        )
+        )  # (x, y, z, yaw) of each tick's base limb
+        self._stance = np.column_stack([stance[:, :2], np.zeros(len(stance))])
+        self._stance_yaw = stance[:, 3].tolist()
         z_c = self.com_height
         # every sample's targets at rest, built once (the tick only adjusts them)
         self._targets = [
@@ -110,7 +114,7 @@ class PatternTargets:
 
     def anchor(self, k: int) -> Anchor:
         k = min(k, self._n - 1)
-        return Anchor(str(self.sides[k]), self._stance[k])
+        return Anchor(str(self.sides[k]), self._stance[k], self._stance_yaw[k])
 
     def step(self, k: int, feedback: CoMFeedback | None) -> TickTargets:
         p = self.pattern

@@ -186,8 +186,7 @@ class RecoveryConfig(Config):
     standing step starts from rest beside the other foot and is short, so it can be
     quick; pushed sideways, the unloaded foot lifts at the trigger and steps in beside
     the loaded one in ``inner_single_support`` (low: ``inner_step_height``), then the
-    loaded one steps out after ``inner_double_support``; pushed forward or back, the
-    steps' plan keeps its ZMP ``heel_toe_margin`` from the heels and toes. A walking one cuts a swing
+    loaded one steps out after ``inner_double_support``. A walking one cuts a swing
     under way, and cutting it to one MPC sample asks the swing foot for hundreds of
     m/s^2 and lands hard, so it is slower. A walking push out past the stance foot,
     where the swing foot cannot go, is met with the quick standing timing instead: the
@@ -239,12 +238,6 @@ class RecoveryConfig(Config):
         0.0, "double support between a step in beside the loaded foot and that foot's step "
         "out (standing sideways; walking, a push out past the stance foot); 0: the loaded "
         "foot lifts one control tick after the other lands", "s", ge=0.0, cli=False,
-    )  # fmt: skip
-    heel_toe_margin: float = param(
-        0.01, "standing, capture point heading forward or back (not sideways): the plan's "
-        "ZMP keeps this far from the soles' heel and toe edges during the recovery steps "
-        "(beyond zmp_margin), headroom for the stabilizer's ZMP feedback", "m", ge=0.0,
-        cli=False,
     )  # fmt: skip
     inner_step_height: float = param(
         0.03, "standing: swing apex of that first sideways step in", "m", ge=0.0, cli=False

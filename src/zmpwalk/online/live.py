@@ -84,7 +84,7 @@ class WalkerTargets:
     def anchor(self, k: int) -> Anchor:
         side = self._support()
         f = self.walker.feet()[side]
-        return Anchor(side, np.array([f.x, f.y, 0.0]))
+        return Anchor(side, np.array([f.x, f.y, 0.0]), f.yaw)
 
     def step(self, k: int, feedback: CoMFeedback | None) -> TickTargets:
         from zmpwalk.reference.support_polygon import signed_distance_inside

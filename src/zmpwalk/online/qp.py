@@ -196,9 +196,7 @@ class QpResult:
 
 
 class WalkingQp:
-    """Builds and solves the walking QP for a horizon given as intervals. The ZMP keeps
-    ``margin`` [m] inside the soles' edges, and ``heel_toe_margin`` [m] more from their
-    heel and toe."""
+    """Builds and solves the walking QP for a horizon given as intervals."""
 
     def __init__(
         self,
@@ -208,7 +206,6 @@ class WalkingQp:
         limits: StepLimits,
         margin: float,
         backend: str,
-        heel_toe_margin: float = 0.0,
     ) -> None:
         self.pred = prediction
         self.w = weights
@@ -216,7 +213,7 @@ class WalkingQp:
         self.limits = limits
         self.margin = margin
         self.backend = backend
-        hl, hw = 0.5 * sole.length - margin - heel_toe_margin, 0.5 * sole.width - margin
+        hl, hw = 0.5 * sole.length - margin, 0.5 * sole.width - margin
         if hl <= 0.0 or hw <= 0.0:
             raise InvalidParameter("zmp_margin", f"leaves no sole area ({margin:g} m)")
         self._sole_b = np.array([hl, hl, hw, hw])

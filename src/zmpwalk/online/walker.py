@@ -180,21 +180,6 @@ def _stand_margin(recovery: RecoveryConfig | None, sole: SoleShape, capture: flo
     return margin
 
 
-def _heel_toe_qp(qp: WalkingQp, margin: float) -> WalkingQp:
-    """A copy of ``qp`` whose soles keep the ZMP ``margin`` [m] further from their heel
-    and toe edges; one that leaves no sole length is refused."""
-    most = 0.5 * qp.sole.length - qp.margin
-    if margin >= most:
-        raise InvalidParameter(
-            "recovery.heel_toe_margin",
-            f"must be less than half the sole length less zmp_margin = {most:g} m, got "
-            f"{margin:g} m",
-        )
-    return WalkingQp(
-        qp.pred, qp.w, qp.sole, qp.limits, qp.margin, qp.backend, heel_toe_margin=margin
-    )
-
-
 class OnlineWalker:
     """Velocity-commanded walking with footsteps placed by the walking QP.
 
@@ -310,10 +295,6 @@ class OnlineWalker:
         self.qp = WalkingQp(
             self.prediction, weights, self.sole, planned, cfg.zmp_margin, cfg.backend
         )
-        self._qp_heel_toe = self.qp  # standing recovery forward or back
-        if recovery is not None and recovery.heel_toe_margin > 0.0:
-            self._qp_heel_toe = _heel_toe_qp(self.qp, recovery.heel_toe_margin)
-        self._sagittal = False  # a standing recovery forward or back is under way
         lo = float(self.qp.min_step_width(np.array([0.0]))[0])
         if not lo <= cfg.step_width <= self.limits.max_step_width:
             raise InvalidParameter(
@@ -526,7 +507,6 @@ class OnlineWalker:
         lead: Side = "right" if lateral >= 0.0 else "left"
         self._begin_recovery("standing")
         sideways = abs(lateral) > 0.5 * math.sqrt(3.0) * float(np.linalg.norm(d))
-        self._sagittal = not sideways
         if not sideways or self._mode != "standing":  # (stopping: the ZMP is in transfer)
             self._start_walking(lead, self._rec[0])
             return
@@ -604,7 +584,6 @@ class OnlineWalker:
 
     def _end_recovery(self) -> None:
         self._recovering = 0
-        self._sagittal = False
         self._ds_after = None
         self._quick = False
         self._n_ds, self._n_ss = self._nominal
@@ -855,8 +834,7 @@ class OnlineWalker:
         n_prints = 2 + len(land)
         K = min(K, n_prints)
         M = n_prints - K
-        qp = self._qp_heel_toe if self._sagittal else self.qp
-        st = qp.structure(intervals, K, M)
+        st = self.qp.structure(intervals, K, M)
         T = cfg.sampling_period
         vx, vy, wz = self._command
         theta = self._theta
@@ -898,7 +876,9 @@ class OnlineWalker:
         init = None
         if cfg.warm_start and self._last_x is not None and self._last_x.shape[0] == 2 * st.n:
             init = self._shifted_guess(st.n, N, M)
-        res = qp.solve(st, self._x, known_xy, yaw, side, v_ref, nominal, t=self.t, initvals=init)
+        res = self.qp.solve(
+            st, self._x, known_xy, yaw, side, v_ref, nominal, t=self.t, initvals=init
+        )
         self._last_x = res.x
         self._landed_since = False
         self._u = res.jerk[0].copy()

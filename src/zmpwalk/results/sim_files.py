@@ -172,7 +172,8 @@ class ZmpErrorSummary:
 @dataclass(frozen=True)
 class EstimatorSummary:
     com_error_rms: float
-    """[m]"""
+    """[m] the CoM estimate against MuJoCo's CoM (the estimate lies in the plan's frame:
+    a yaw the robot turned on its soles counts here)"""
     zmp_vs_contact_cop_rms: float
     """[m]"""
 

@@ -76,7 +76,8 @@ class SimulationLog:
     com_true: np.ndarray
     """MuJoCo's CoM [m], (K, 3)"""
     com_estimate: np.ndarray
-    """the controller's CoM estimate [m], (K, 3)"""
+    """the controller's CoM estimate [m], (K, 3), in the plan's frame: the stance sole at
+    its planned print and yaw (off the world by any yaw the robot turned on its soles)"""
     zmp_measured: np.ndarray
     """ZMP from the ankle F/T sensors [m], (K, 2); NaN with no loaded foot"""
     cop_contact: np.ndarray
