@@ -196,7 +196,7 @@ def test_kinematic_estimate_is_the_pose_whose_imu_reads_so(request, name: str) -
             np.testing.assert_allclose(out.sole_rotations[i], M.rotation, atol=1e-12)
 
 
-def _turned(robot, q: np.ndarray, about: np.ndarray, angle: float) -> np.ndarray:
+def _turned(q: np.ndarray, about: np.ndarray, angle: float) -> np.ndarray:
     """``q`` with the whole robot turned by ``angle`` [rad] about the vertical through
     the world point ``about`` (pinocchio's SE3 composed here)."""
     c, s = math.cos(angle), math.sin(angle)
@@ -227,7 +227,7 @@ def test_kinematic_estimate_anchored_on_the_stance_soles_planned_yaw(request, na
         left, right = d.oMf[ids["left"]].copy(), d.oMf[ids["right"]].copy()
         yaw = math.atan2(left.rotation[1, 0], left.rotation[0, 0])
         out = est.estimate(q[7:], R_imu, "left", left.translation.copy(), yaw + 0.3)
-        q2 = _turned(robot, q, left.translation, 0.3)
+        q2 = _turned(q, left.translation, 0.3)
         pin.framesForwardKinematics(m, d, q2)
         np.testing.assert_allclose(out.com, pin.centerOfMass(m, d, q2), atol=1e-9)
         for i, side in enumerate(("left", "right")):
@@ -238,7 +238,7 @@ def test_kinematic_estimate_anchored_on_the_stance_soles_planned_yaw(request, na
         # the right sole as anchor, placed at p with the yaw its own + 0.2 rad
         p = right.translation + np.array([0.05, -0.02, 0.0])
         ryaw = math.atan2(right.rotation[1, 0], right.rotation[0, 0])
-        q3 = _turned(robot, q, right.translation, 0.2)
+        q3 = _turned(q, right.translation, 0.2)
         q3[:3] += p - right.translation
         pin.framesForwardKinematics(m, d, q3)
         np.testing.assert_allclose(

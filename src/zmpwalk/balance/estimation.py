@@ -231,9 +231,10 @@ class KinematicEstimator:
             q[3:7] = pin.Quaternion(R_base).coeffs()
             com, positions, rotations = R_base @ com, positions @ R_base.T, R_base @ rotations
         self._com, self._positions, self._rotations = com, positions, rotations
-        Rz = self._heading(stance, stance_yaw)
-        com, positions, rotations = Rz @ com, positions @ Rz.T, Rz @ rotations
-        q[3:7] = pin.Quaternion(Rz @ R_base).coeffs()
+        if stance_yaw is not None:  # turned onto the plan's heading
+            Rz = self._heading(stance, stance_yaw)
+            com, positions, rotations = Rz @ com, positions @ Rz.T, Rz @ rotations
+            q[3:7] = pin.Quaternion(Rz @ R_base).coeffs()
         # every point shifts by the same translation, the one that puts the stance sole
         # where it stands
         shift = stance_sole_position - positions[SIDES.index(stance)]
