@@ -725,3 +725,87 @@ def test_a_push_while_standing_after_a_recovery_ends_the_hold_with_a_step() -> N
     assert stand.ended == "pushed" and stand.t_end == pytest.approx(w.t - 0.005)
     assert w.triggers[-1][1] == "standing" and w.recovering
     assert w.active_command == (0.2, 0.0, 0.0)
+
+
+def _outward_step_after_an_inward_landing(rc, xi_out: float):
+    """A walker at 0.2 m/s pushed towards its stance foot 0.1 s into a single support (a
+    measured 0.4 m/s outward): the swing lands beside the stance foot. At that landing the
+    estimate puts the capture point (CoM at rest) ``xi_out`` [m] outward of the loaded
+    sole's centre; then it is fed its own plan. Returns (loaded print, inward landing,
+    the loaded foot's landing after it)."""
+    w = OnlineWalker(recovery=rc)
+    w.set_command(0.2, 0.0, 0.0)
+    for _ in range(int(3.0 / 0.005)):
+        w.update()
+    while w.phase == "double":
+        w.update()
+    for _ in range(20):
+        w.update()
+    loaded = w.feet()[w.phase]
+    out = 1.0 if loaded.side == "left" else -1.0
+    st = w.state
+    w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4 * out])))
+    w.update()
+    n = len(w.landings)
+    for _ in range(int(2.0 / 0.005)):
+        if len(w.landings) == n and w._pl is not None and w._pl - w._pk == 1:  # landing tick
+            w.observe(
+                CoMState(loaded.position_in_world + np.array([0.0, out * xi_out]), np.zeros(2))
+            )
+        else:
+            st = w.state
+            w.observe(CoMState(st[0], st[1]))
+        w.update()
+        if len(w.landings) == n + 2:
+            break
+    assert [why for _, why in w.triggers] == ["walking"]  # one trigger: the push
+    inward, step_out = w.landings[n], w.landings[n + 1]
+    assert inward.side != loaded.side and step_out.side == loaded.side
+    return loaded, inward, step_out
+
+
+@pytest.mark.parametrize("xi_out", [0.0, 0.05, 0.08, 0.11])
+def test_a_step_out_past_the_stance_foot_is_as_slow_as_the_capture_point_allows(xi_out) -> None:
+    """The loaded foot's step out after the inward landing takes 0.3 s (walking recovery
+    timing) when the step width limit still catches the capture point after it, else the
+    quick 0.2 s. Here: the lateral LIP y'' = omega^2 (y - p) integrated by scipy from the
+    estimate at the inward landing, p at the loaded sole's outer edge for the one-tick
+    double support, then at the inward sole's edge; caught when y + y'/omega ends within
+    max_step_width of the inward print."""
+    from scipy.integrate import solve_ivp
+
+    from zmpwalk.online.config import RecoveryConfig
+
+    rc = RecoveryConfig()
+    loaded, inward, step_out = _outward_step_after_an_inward_landing(rc, xi_out)
+    cfg, omega = QpMpcConfig(), math.sqrt(9.81 / 0.8)
+    sign = 1.0 if loaded.side == "left" else -1.0
+    y_in = sign * (inward.y - loaded.y)  # outward of the loaded sole's centre [m]
+    edge = 0.5 * SOLE_W - cfg.zmp_margin
+
+    def caught(t_swing: float) -> bool:
+        def lip(t, s):
+            p = edge if t < cfg.dt else y_in + edge
+            return [s[1], omega**2 * (s[0] - p)]
+
+        y = solve_ivp(lip, (0.0, cfg.dt + t_swing), [xi_out, 0.0], rtol=1e-10, atol=1e-12,
+                      max_step=1e-3).y[:, -1]  # fmt: skip
+        return y[0] + y[1] / omega <= y_in + LIMITS.max_step_width
+
+    want = rc.walking_single_support if caught(rc.walking_single_support) else rc.single_support
+    assert step_out.t_land - inward.t_land == pytest.approx(cfg.dt + want, abs=1e-9)
+    fast = RecoveryConfig(paced_outward=False)
+    _, inward, step_out = _outward_step_after_an_inward_landing(fast, xi_out)
+    assert step_out.t_land - inward.t_land == pytest.approx(cfg.dt + rc.single_support, abs=1e-9)
+
+
+def test_the_step_out_pacing_chooses_both_timings_over_its_test_range() -> None:
+    """The range above spans both outcomes (else its comparison could not fail)."""
+    from zmpwalk.online.config import RecoveryConfig
+
+    rc = RecoveryConfig()
+    times = set()
+    for xi_out in (0.0, 0.11):
+        _, inward, step_out = _outward_step_after_an_inward_landing(rc, xi_out)
+        times.add(round(step_out.t_land - inward.t_land, 3))
+    assert times == {0.205, 0.305}

@@ -139,6 +139,45 @@ def test_walking_push_out_past_the_stance_foot_lands_the_swing_then_steps_out(bu
     assert second.y < stance.y - 0.15  # stepped out, the way of the push
 
 
+LIFT = 0.6 + 3 * 0.8
+"""[s] a right single support's lift-off at 0.2 m/s (first transfer 0.6 s, steps of 0.8 s)"""
+PHASES = {"early single support": LIFT + 0.1, "late single support": LIFT + 0.5,
+          "double support": LIFT + 0.75}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("phase", "direction"),
+    [(p, d) for p in PHASES for d in ("x", "-x", "y", "-y")
+     if (p, d) not in {("early single support", "-y"), ("double support", "y")}],
+)  # fmt: skip
+def test_walking_survives_25_n_s_at_three_phases_of_the_gait(bundled, mj, phase, direction):
+    """25 N s at 0.2 m/s, early and late in a (right) single support and in the double
+    support before the next one, in the four directions. Left out: towards the stance
+    foot early in a single support and in double support, where the two-stage capture
+    bound of non-crossing steps at the step width limit is below 25 N s (19.5 and
+    18.9 N s, docs/simulation.md)."""
+    src = live(bundled, 0.2, 8.0)
+    log = simulate_source(src, bundled, pushes=(Push(PHASES[phase], 25.0, direction),), mj=mj)
+    assert not log.fell
+
+
+@pytest.mark.parametrize("offset", [-0.05, -0.02, 0.0])
+def test_walking_push_out_past_the_stance_foot_late_in_a_swing_steps_out_paced(bundled, mj, offset):
+    """25 N s towards -y late in a right single support: the left swing lands beside
+    the right foot, and the capture point predicted at that landing still lies within
+    the step width limit after a 0.3 s step out, so the right foot takes 0.3 s (not the
+    quick 0.2 s, which lands harder): it lands out the way of the push, and the robot
+    survives at each push time."""
+    src = live(bundled, 0.2, 8.0)
+    t = PHASES["late single support"] + offset
+    log = simulate_source(src, bundled, pushes=(Push(t, 25.0, "-y"),), mj=mj)
+    assert not log.fell
+    first, second = src.walker.recovery_steps[:2]
+    assert first.side == "left" and second.side == "right"
+    assert second.t_land - first.t_land == pytest.approx(0.305, abs=1e-6)  # a tick + 0.3 s
+    assert second.y < first.y - 0.3
+
+
 def test_walking_push_to_the_swing_side_late_in_single_support_lengthens_the_swing(bundled, mj):
     """22 N s towards +y 0.5 s into a left swing at 0.2 m/s: at the trigger, one MPC
     sample later, the swing has one sample left and its landing is fixed; landing there,

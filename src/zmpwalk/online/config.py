@@ -191,8 +191,9 @@ class RecoveryConfig(Config):
     m/s^2 and lands hard, so it is slower. A walking push out past the stance foot,
     where the swing foot cannot go, is met with the quick standing timing instead: the
     swing lands beside the stance foot and the stance foot steps out after
-    ``inner_double_support`` (bisection figures and capture bounds in
-    docs/simulation.md).
+    ``inner_double_support``, in ``single_support`` or, where the capture point
+    predicted at that landing allows, up to ``walking_single_support``
+    (``paced_outward``; bisection figures and capture bounds in docs/simulation.md).
     """
 
     stepping: bool = param(
@@ -250,6 +251,12 @@ class RecoveryConfig(Config):
     quick_outward: bool = param(
         True, "walking: meet a push out past the stance foot with quick steps (the "
         "standing recovery's timing; off: walking_single_support)", cli=False,
+    )  # fmt: skip
+    paced_outward: bool = param(
+        True, "walking, quick steps: the stance foot's step out takes the longest single "
+        "support from single_support up to walking_single_support whose landing at the step "
+        "width limit still catches the capture point the LIP predicts from the estimate at "
+        "the inward landing (a slower step lands softer); off: single_support", cli=False,
     )  # fmt: skip
     steps: int = param(
         2, "walking: recovery steps after the last trigger", "", ge=1, integer=True, cli=False

@@ -689,6 +689,8 @@ class OnlineWalker:
                 self._mode = "stopping"
             elif inner_ds is not None:  # landed beside the loaded foot, which steps out
                 self._pl = inner_ds * s
+                if self._quick and self.recovery is not None and self.recovery.paced_outward:
+                    self._n_ss = self._outward_single_support(old_stance, new, max(self._pl, 1))
         elif self._mode == "walking":
             self._kind = "ss"
             self._pk, self._pl = 0, self._n_ss * s
@@ -703,6 +705,36 @@ class OnlineWalker:
             self._pk, self._pl = 0, None
             if self._recovering:
                 self._end_recovery()
+
+    def _outward_single_support(self, loaded: Footstep, inward: Footstep, n_ds: int) -> int:
+        """Samples of single support for the loaded foot's step out past the ``inward``
+        sole just landed beside it, after ``n_ds`` ticks of double support: the most, from
+        the quick ``single_support`` up to ``walking_single_support``, whose landing at
+        the step width limit (``max_step_width`` out from ``inward``, sole centre) still
+        has the capture point inside. Lateral LIP in ``loaded``'s frame (Koolen 2012):
+        xi(t) = p + (xi_0 - p) exp(omega t), the ZMP p at the loaded sole's outer edge
+        through the double support, then at the inward sole's edge on that side."""
+        short, long = self._rec[1], self._rec_walk[1]
+        if self._estimate is None or long <= short:
+            return short
+        out = 1.0 if loaded.side == "left" else -1.0
+        c, s = math.cos(loaded.yaw), math.sin(loaded.yaw)
+
+        def outward(v: np.ndarray) -> float:  # [m] along the loaded sole's outward lateral axis
+            d = v - loaded.position_in_world
+            return out * (-s * d[0] + c * d[1])
+
+        edge = 0.5 * self.sole.width - self.config.zmp_margin
+        y_in = outward(inward.position_in_world)
+        reach = y_in + self.limits.max_step_width
+        w, T = self.omega, self.config.sampling_period
+        xi = edge + (outward(self.capture_point(self._estimate)) - edge) * math.exp(
+            w * n_ds * self.config.dt
+        )
+        for n in range(long, short, -1):
+            if y_in + edge + (xi - y_in - edge) * math.exp(w * n * T) <= reach:
+                return n
+        return short
 
     def _captured(self) -> bool:
         """Whether the estimated capture point lies :attr:`stand_margin` inside the double
