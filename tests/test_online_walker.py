@@ -579,18 +579,25 @@ def test_a_horizon_shorter_than_one_step_is_refused() -> None:
     assert speed == pytest.approx(math.hypot(0.3, 0.1), rel=0.15)
 
 
-def _held_after_a_recovery(rc) -> OnlineWalker:
-    """A walker at 0.2 m/s pushed sideways (a measured +0.4 m/s) in a single support,
-    whose estimate at the recovery's first landing puts the capture point on the
-    midpoint of the feet it lands on: it stands there, the command on hold."""
+def _in_single_support(rc, ticks: int = 0) -> OnlineWalker:
+    """A walker with recovery ``rc`` at 0.2 m/s, ``ticks`` control ticks into the single
+    support that follows t = 3 s."""
     w = OnlineWalker(recovery=rc)
     w.set_command(0.2, 0.0, 0.0)
     for _ in range(int(3.0 / 0.005)):
         w.update()
-    for _ in range(200):
-        if w.phase != "double":
-            break
+    while w.phase == "double":
         w.update()
+    for _ in range(ticks):
+        w.update()
+    return w
+
+
+def _held_after_a_recovery(rc) -> OnlineWalker:
+    """A walker at 0.2 m/s pushed sideways (a measured +0.4 m/s) in a single support,
+    whose estimate at the recovery's first landing puts the capture point on the
+    midpoint of the feet it lands on: it stands there, the command on hold."""
+    w = _in_single_support(rc)
     st = w.state
     w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4])))
     w.update()
@@ -665,12 +672,7 @@ def test_a_walking_recovery_whose_steps_run_out_uncaught_stands(after_steps) -> 
     from zmpwalk.online.config import RecoveryConfig
 
     rc = RecoveryConfig(stand_margin=0.1095, stand_after_steps=after_steps)
-    w = OnlineWalker(recovery=rc)
-    w.set_command(0.2, 0.0, 0.0)
-    for _ in range(int(3.0 / 0.005)):
-        w.update()
-    while w.phase == "double":
-        w.update()
+    w = _in_single_support(rc)
     st = w.state
     w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4])))
     for _ in range(int(3.0 / 0.005)):
@@ -733,14 +735,7 @@ def _outward_step_after_an_inward_landing(rc, xi_out: float):
     estimate puts the capture point (CoM at rest) ``xi_out`` [m] outward of the loaded
     sole's centre; then it is fed its own plan. Returns (loaded print, inward landing,
     the loaded foot's landing after it)."""
-    w = OnlineWalker(recovery=rc)
-    w.set_command(0.2, 0.0, 0.0)
-    for _ in range(int(3.0 / 0.005)):
-        w.update()
-    while w.phase == "double":
-        w.update()
-    for _ in range(20):
-        w.update()
+    w = _in_single_support(rc, 20)
     loaded = w.feet()[w.phase]
     out = 1.0 if loaded.side == "left" else -1.0
     st = w.state
