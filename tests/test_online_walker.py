@@ -579,11 +579,11 @@ def test_a_horizon_shorter_than_one_step_is_refused() -> None:
     assert speed == pytest.approx(math.hypot(0.3, 0.1), rel=0.15)
 
 
-def _in_single_support(rc, ticks: int = 0) -> OnlineWalker:
-    """A walker with recovery ``rc`` at 0.2 m/s, ``ticks`` control ticks into the single
-    support that follows t = 3 s."""
+def _in_single_support(rc, ticks: int = 0, wz: float = 0.0) -> OnlineWalker:
+    """A walker with recovery ``rc`` at 0.2 m/s (turning at ``wz`` [rad/s]), ``ticks``
+    control ticks into the single support that follows t = 3 s."""
     w = OnlineWalker(recovery=rc)
-    w.set_command(0.2, 0.0, 0.0)
+    w.set_command(0.2, 0.0, wz)
     for _ in range(int(3.0 / 0.005)):
         w.update()
     while w.phase == "double":
@@ -729,24 +729,36 @@ def test_a_push_while_standing_after_a_recovery_ends_the_hold_with_a_step() -> N
     assert w.active_command == (0.2, 0.0, 0.0)
 
 
-def _outward_step_after_an_inward_landing(rc, xi_out: float):
-    """A walker at 0.2 m/s pushed towards its stance foot 0.1 s into a single support (a
-    measured 0.4 m/s outward): the swing lands beside the stance foot. At that landing the
-    estimate puts the capture point (CoM at rest) ``xi_out`` [m] outward of the loaded
-    sole's centre; then it is fed its own plan. Returns (loaded print, inward landing,
-    the loaded foot's landing after it)."""
-    w = _in_single_support(rc, 20)
+def _outward_step_after_an_inward_landing(
+    rc, xi_out: float, v_out: float, strides: int, wz: float = 0.0
+):
+    """A walker at 0.2 m/s pushed towards its stance foot 0.1 s into a single support
+    (``strides`` = 0: the right foot's after t = 3 s; 1: the left foot's after it), a
+    measured 0.4 m/s outward: the swing lands beside the stance foot. At that landing
+    the estimate puts the CoM moving ``v_out`` [m/s] outward with its capture point
+    ``xi_out`` [m] outward of the loaded sole's centre; then it is fed its own plan.
+    Turning at ``wz`` [rad/s], outward is along the loaded sole's lateral axis. Returns
+    (loaded print, inward landing, the loaded foot's landing after it)."""
+    w = _in_single_support(rc, wz=wz)
+    for _ in range(strides):
+        while w.phase != "double":
+            w.update()
+        while w.phase == "double":
+            w.update()
+    for _ in range(20):
+        w.update()
     loaded = w.feet()[w.phase]
-    out = 1.0 if loaded.side == "left" else -1.0
+    out = (1.0 if loaded.side == "left" else -1.0) * np.array(
+        [-math.sin(loaded.yaw), math.cos(loaded.yaw)]
+    )  # the loaded sole's outward lateral axis in world
     st = w.state
-    w.observe(CoMState(st[0], st[1] + np.array([0.0, 0.4 * out])))
+    w.observe(CoMState(st[0], st[1] + 0.4 * out))
     w.update()
     n = len(w.landings)
+    c = loaded.position_in_world + (xi_out - v_out / w.omega) * out
     for _ in range(int(2.0 / 0.005)):
         if len(w.landings) == n and w._pl is not None and w._pl - w._pk == 1:  # landing tick
-            w.observe(
-                CoMState(loaded.position_in_world + np.array([0.0, out * xi_out]), np.zeros(2))
-            )
+            w.observe(CoMState(c, v_out * out))
         else:
             st = w.state
             w.observe(CoMState(st[0], st[1]))
@@ -759,48 +771,77 @@ def _outward_step_after_an_inward_landing(rc, xi_out: float):
     return loaded, inward, step_out
 
 
-@pytest.mark.parametrize("xi_out", [0.0, 0.05, 0.08, 0.11])
-def test_a_step_out_past_the_stance_foot_is_as_slow_as_the_capture_point_allows(xi_out) -> None:
-    """The loaded foot's step out after the inward landing takes 0.3 s (walking recovery
-    timing) when the step width limit still catches the capture point after it, else the
-    quick 0.2 s. Here: the lateral LIP y'' = omega^2 (y - p) integrated by scipy from the
-    estimate at the inward landing, p at the loaded sole's outer edge for the one-tick
-    double support, then at the inward sole's edge; caught when y + y'/omega ends within
-    max_step_width of the inward print."""
+def _lip_end(y: float, v: float, p: float, t: float, omega: float) -> tuple[float, float]:
+    """scipy's integration of the lateral LIP y'' = omega^2 (y - p) over ``t`` [s]."""
     from scipy.integrate import solve_ivp
 
+    sol = solve_ivp(lambda _, s: [s[1], omega**2 * (s[0] - p)], (0.0, t), [y, v],
+                    rtol=1e-11, atol=1e-13)  # fmt: skip
+    return float(sol.y[0, -1]), float(sol.y[1, -1])
+
+
+PACING = [  # (xi_out [m], v_out [m/s], inner_double_support [s], strides, wz [rad/s])
+    (0.0, 0.0, 0.0, 0, 0.0), (0.05, 0.0, 0.0, 0, 0.0), (0.065, 0.0, 0.0, 0, 0.0),
+    (0.068, 0.0, 0.0, 0, 0.0), (0.08, 0.0, 0.0, 0, 0.0), (0.11, 0.0, 0.0, 0, 0.0),
+    (0.05, 0.2, 0.0, 1, 0.0), (0.08, -0.1, 0.0, 1, 0.0), (0.02, 0.0, 0.1, 0, 0.0),
+    (0.09, 0.0, 0.1, 0, 0.0), (0.05, 0.0, 0.0, 0, 0.3), (0.08, 0.0, 0.0, 0, 0.3),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("xi_out", "v_out", "inner_ds", "strides", "wz"), PACING)
+def test_a_step_out_past_the_stance_foot_is_as_slow_as_the_capture_point_allows(
+    xi_out, v_out, inner_ds, strides, wz
+) -> None:
+    """The loaded foot's step out after the inward landing takes the most whole samples,
+    from single_support up to walking_single_support, after which the step width limit
+    still catches the capture point. Here: the lateral LIP y'' = omega^2 (y - p)
+    integrated by scipy from the estimate at the inward landing, p at the loaded sole's
+    outer edge until lift-off (the landing tick and the double support, one tick at
+    inner_double_support 0), then at the inward sole's edge; caught when y + y'/omega
+    ends within max_step_width of the inward print, along the loaded sole's lateral
+    axis. Right and left stance feet, straight and turning."""
     from zmpwalk.online.config import RecoveryConfig
 
-    rc = RecoveryConfig()
-    loaded, inward, step_out = _outward_step_after_an_inward_landing(rc, xi_out)
+    rc = RecoveryConfig(inner_double_support=inner_ds)
+    case = (xi_out, v_out, strides, wz)
+    loaded, inward, step_out = _outward_step_after_an_inward_landing(rc, *case)
     cfg, omega = QpMpcConfig(), math.sqrt(9.81 / 0.8)
     sign = 1.0 if loaded.side == "left" else -1.0
-    y_in = sign * (inward.y - loaded.y)  # outward of the loaded sole's centre [m]
+    lateral = sign * np.array([-math.sin(loaded.yaw), math.cos(loaded.yaw)])
+    d = np.array([inward.x - loaded.x, inward.y - loaded.y])
+    y_in = float(lateral @ d)  # outward of the loaded sole's centre [m]
     edge = 0.5 * SOLE_W - cfg.zmp_margin
+    hold = cfg.dt + max(inner_ds, cfg.dt)
+    y1, v1 = _lip_end(xi_out - v_out / omega, v_out, edge, hold, omega)
 
     def caught(t_swing: float) -> bool:
-        def lip(t, s):
-            p = edge if t < cfg.dt else y_in + edge
-            return [s[1], omega**2 * (s[0] - p)]
+        y, v = _lip_end(y1, v1, y_in + edge, t_swing, omega)
+        return y + v / omega <= y_in + LIMITS.max_step_width
 
-        y = solve_ivp(lip, (0.0, cfg.dt + t_swing), [xi_out, 0.0], rtol=1e-10, atol=1e-12,
-                      max_step=1e-3).y[:, -1]  # fmt: skip
-        return y[0] + y[1] / omega <= y_in + LIMITS.max_step_width
-
-    want = rc.walking_single_support if caught(rc.walking_single_support) else rc.single_support
-    assert step_out.t_land - inward.t_land == pytest.approx(cfg.dt + want, abs=1e-9)
-    fast = RecoveryConfig(paced_outward=False)
-    _, inward, step_out = _outward_step_after_an_inward_landing(fast, xi_out)
-    assert step_out.t_land - inward.t_land == pytest.approx(cfg.dt + rc.single_support, abs=1e-9)
+    T = cfg.sampling_period
+    n_short, n_long = round(rc.single_support / T), round(rc.walking_single_support / T)
+    n = next((n for n in range(n_long, n_short, -1) if caught(n * T)), n_short)
+    assert step_out.t_land - inward.t_land == pytest.approx(hold - cfg.dt + n * T, abs=1e-9)
+    fast = RecoveryConfig(inner_double_support=inner_ds, paced_outward=False)
+    _, inward, step_out = _outward_step_after_an_inward_landing(fast, *case)
+    assert step_out.t_land - inward.t_land == pytest.approx(
+        hold - cfg.dt + rc.single_support, abs=1e-9
+    )
 
 
 def test_the_step_out_pacing_chooses_both_timings_over_its_test_range() -> None:
-    """The range above spans both outcomes (else its comparison could not fail)."""
+    """The cases above span both outcomes on each stance foot, double support and turn
+    (else their comparison could not fail)."""
     from zmpwalk.online.config import RecoveryConfig
 
-    rc = RecoveryConfig()
-    times = set()
-    for xi_out in (0.0, 0.11):
-        _, inward, step_out = _outward_step_after_an_inward_landing(rc, xi_out)
-        times.add(round(step_out.t_land - inward.t_land, 3))
-    assert times == {0.205, 0.305}
+    for cases in ([c for c in PACING if c[3] == 0 and c[2] == 0.0 and c[4] == 0.0],
+                  [c for c in PACING if c[3] == 1], [c for c in PACING if c[2] > 0.0],
+                  [c for c in PACING if c[4] != 0.0]):  # fmt: skip
+        times = set()
+        for xi_out, v_out, inner_ds, strides, wz in cases:
+            rc = RecoveryConfig(inner_double_support=inner_ds)
+            _, inward, step_out = _outward_step_after_an_inward_landing(
+                rc, xi_out, v_out, strides, wz
+            )
+            times.add(round(step_out.t_land - inward.t_land - max(inner_ds, 0.005), 3))
+        assert times == {0.2, 0.3}

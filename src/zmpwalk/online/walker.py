@@ -690,7 +690,9 @@ class OnlineWalker:
             elif inner_ds is not None:  # landed beside the loaded foot, which steps out
                 self._pl = inner_ds * s
                 if self._quick and self.recovery is not None and self.recovery.paced_outward:
-                    self._n_ss = self._outward_single_support(old_stance, new, max(self._pl, 1))
+                    # the estimate is this tick's start: the landing tick, then the double support
+                    hold = 1 + max(self._pl, 1)
+                    self._n_ss = self._outward_single_support(old_stance, new, hold)
         elif self._mode == "walking":
             self._kind = "ss"
             self._pk, self._pl = 0, self._n_ss * s
@@ -706,9 +708,9 @@ class OnlineWalker:
             if self._recovering:
                 self._end_recovery()
 
-    def _outward_single_support(self, loaded: Footstep, inward: Footstep, n_ds: int) -> int:
+    def _outward_single_support(self, loaded: Footstep, inward: Footstep, n_hold: int) -> int:
         """Samples of single support for the loaded foot's step out past the ``inward``
-        sole just landed beside it, after ``n_ds`` ticks of double support: the most, from
+        sole just landed beside it, ``n_hold`` ticks after the estimate: the most, from
         the quick ``single_support`` up to ``walking_single_support``, whose landing at
         the step width limit (``max_step_width`` out from ``inward``, sole centre) still
         has the capture point inside. Lateral LIP in ``loaded``'s frame (Koolen 2012):
@@ -729,7 +731,7 @@ class OnlineWalker:
         reach = y_in + self.limits.max_step_width
         w, T = self.omega, self.config.sampling_period
         xi = edge + (outward(self.capture_point(self._estimate)) - edge) * math.exp(
-            w * n_ds * self.config.dt
+            w * n_hold * self.config.dt
         )
         for n in range(long, short, -1):
             if y_in + edge + (xi - y_in - edge) * math.exp(w * n * T) <= reach:
