@@ -593,6 +593,11 @@ def _in_single_support(rc, ticks: int = 0, wz: float = 0.0) -> OnlineWalker:
     return w
 
 
+def _landing_tick(w: OnlineWalker) -> bool:
+    """Whether the walker's next tick ends its current phase (a swing's: the landing)."""
+    return w._pl is not None and w._pl - w._pk == 1
+
+
 def _held_after_a_recovery(rc) -> OnlineWalker:
     """A walker at 0.2 m/s pushed sideways (a measured +0.4 m/s) in a single support,
     whose estimate at the recovery's first landing puts the capture point on the
@@ -606,7 +611,7 @@ def _held_after_a_recovery(rc) -> OnlineWalker:
     for _ in range(200):
         if len(w.landings) > n:
             break
-        if w._pl is not None and w._pl - w._pk == 1:  # the landing tick
+        if _landing_tick(w):
             stance, target = w.feet()[w.phase], w.planned_footsteps[0]
             mid = 0.5 * (stance.position_in_world + target.position_in_world)
             w.observe(CoMState(mid, np.zeros(2)))
@@ -757,7 +762,7 @@ def _outward_step_after_an_inward_landing(
     n = len(w.landings)
     c = loaded.position_in_world + (xi_out - v_out / w.omega) * out
     for _ in range(int(2.0 / 0.005)):
-        if len(w.landings) == n and w._pl is not None and w._pl - w._pk == 1:  # landing tick
+        if len(w.landings) == n and _landing_tick(w):
             w.observe(CoMState(c, v_out * out))
         else:
             st = w.state

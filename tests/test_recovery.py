@@ -23,6 +23,11 @@ from zmpwalk.simulation.closed_loop import Push, simulate, simulate_source
 from zmpwalk.simulation.mujoco_model import build_mujoco
 from zmpwalk.simulation.sensors import SensorConfig
 
+LIFT = 0.6 + 3 * 0.8
+"""[s] a right single support's lift-off at 0.2 m/s (first transfer 0.6 s, steps of 0.8 s)"""
+PHASES = {"early single support": LIFT + 0.1, "late single support": LIFT + 0.5,
+          "double support": LIFT + 0.75}  # fmt: skip
+
 
 @pytest.fixture(scope="module")
 def mj(bundled):
@@ -95,7 +100,7 @@ def test_walking_push_in_late_single_support_recovered_by_steps(bundled, mj):
     J = 25.0
     omega = math.sqrt(9.81 / bundled.description.com_height)
     assert J / (bundled.mass * omega) > 0.11
-    t = 0.6 + 3 * 0.8 + 0.5  # first transfer 0.6 s, then steps of 0.8 s
+    t = PHASES["late single support"]
     src = live(bundled, 0.2, 6.0)
     log = simulate_source(src, bundled, pushes=(Push(t, J, "x"),), mj=mj)
     assert not log.fell
@@ -108,7 +113,7 @@ def test_walking_push_early_in_single_support_needs_a_swing_the_foot_can_make(bu
     peaks at 10/sqrt(3) * 0.27 / 0.1^2 = 156 m/s^2, the foot lands hard
     and the robot falls. The walking recovery timing (0.3 s from lift-off, at least
     0.2 s after the trigger) survives."""
-    J, t = 25.0, 0.6 + 3 * 0.8 + 0.1
+    J, t = 25.0, PHASES["early single support"]
     quick = live(bundled, 0.2, 5.5, walking_single_support=0.2, min_landing_time=0.1)
     assert simulate_source(quick, bundled, pushes=(Push(t, J, "x"),), mj=mj).fell
     src = live(bundled, 0.2, 5.5)
@@ -126,7 +131,7 @@ def test_walking_push_out_past_the_stance_foot_lands_the_swing_then_steps_out(bu
     never cross). The swing foot lands at once, short and beside the stance foot, and
     the right foot steps out in a quick step: the robot survives (the walking recovery
     timing, quick_outward off, falls from about 14 N s here, docs/simulation.md)."""
-    t, lift = 0.6 + 3 * 0.8 + 0.1, 0.6 + 3 * 0.8
+    t, lift = PHASES["early single support"], LIFT
     src = live(bundled, 0.2, 6.0)
     log = simulate_source(src, bundled, pushes=(Push(t, 15.0, "-y"),), mj=mj)
     assert not log.fell
@@ -137,12 +142,6 @@ def test_walking_push_out_past_the_stance_foot_lands_the_swing_then_steps_out(bu
     assert first.y - stance.y < 0.15  # beside the stance foot
     assert second.side == "right" and second.t_land - first.t_land <= 0.3 + 1e-9
     assert second.y < stance.y - 0.15  # stepped out, the way of the push
-
-
-LIFT = 0.6 + 3 * 0.8
-"""[s] a right single support's lift-off at 0.2 m/s (first transfer 0.6 s, steps of 0.8 s)"""
-PHASES = {"early single support": LIFT + 0.1, "late single support": LIFT + 0.5,
-          "double support": LIFT + 0.75}  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -184,7 +183,7 @@ def test_walking_push_to_the_swing_side_late_in_single_support_lengthens_the_swi
     the robot falls. Put off by a sample (min_landing_time 0.2 s), the landing moves
     out: the left foot lands wide, its outer edge beyond the capture point
     xi = c + c'/omega (computed here from MuJoCo's CoM) at touch-down, and it survives."""
-    J, lift = 22.0, 0.6 + 3 * 0.8
+    J, lift = 22.0, LIFT
     omega = math.sqrt(9.81 / bundled.description.com_height)
     half_sole = 0.5 * bundled.description.soles["left"].shape.width
     push = (Push(lift + 0.5, J, "y"),)
@@ -210,7 +209,7 @@ def test_walking_push_caught_then_the_walker_stands_and_resumes_the_command(bund
     its feet as they landed once the capture point lies inside their hull by
     stand_margin (the true capture point, computed here from MuJoCo's CoM and scipy's
     hull of the two soles), and resumes the command when settled."""
-    t = 0.6 + 3 * 0.8 + 0.75
+    t = PHASES["double support"]
     push = (Push(t, 22.0, "y"),)
     src = live(bundled, 0.2, 8.0)
     log = simulate_source(src, bundled, pushes=push, mj=mj)

@@ -18,6 +18,11 @@ def yaw_rotation(yaw: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+def yaw_of(rotation: np.ndarray) -> float:
+    """Yaw [rad] of a rotation matrix (3, 3): the heading of its x axis about z."""
+    return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
 def yaw_rotation_3d(yaw: float) -> np.ndarray:
     """Rotation by ``yaw`` [rad] about z, shape (3, 3)."""
     c, s = math.cos(yaw), math.sin(yaw)

@@ -6,7 +6,6 @@ Wrenches are (force [N], moment [N m]). Per-foot arrays have two rows: left, rig
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +13,7 @@ import pinocchio as pin
 from numba import njit
 
 from zmpwalk.constants import GRAVITY, SIDES
+from zmpwalk.planar import yaw_of, yaw_rotation_3d
 from zmpwalk.robots.model import ROOT_JOINT, RobotModel
 
 
@@ -248,10 +248,7 @@ class KinematicEstimator:
         sole the yaw ``stance_yaw`` [rad] (None: identity)."""
         if stance_yaw is None:
             return np.eye(3)
-        R = self._rotations[SIDES.index(stance)]
-        a = stance_yaw - math.atan2(R[1, 0], R[0, 0])
-        c, s = math.cos(a), math.sin(a)
-        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return yaw_rotation_3d(stance_yaw - yaw_of(self._rotations[SIDES.index(stance)]))
 
     def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM (3,), sole positions (2, 3) and rotations (2, 3, 3) at ``q``, base at the origin."""

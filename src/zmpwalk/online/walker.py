@@ -720,11 +720,10 @@ class OnlineWalker:
         if self._estimate is None or long <= short:
             return short
         out = 1.0 if loaded.side == "left" else -1.0
-        c, s = math.cos(loaded.yaw), math.sin(loaded.yaw)
+        R = yaw_rotation(loaded.yaw)
 
         def outward(v: np.ndarray) -> float:  # [m] along the loaded sole's outward lateral axis
-            d = v - loaded.position_in_world
-            return out * (-s * d[0] + c * d[1])
+            return out * float((R.T @ (v - loaded.position_in_world))[1])
 
         edge = 0.5 * self.sole.width - self.config.zmp_margin
         y_in = outward(inward.position_in_world)

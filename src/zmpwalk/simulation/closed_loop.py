@@ -24,6 +24,7 @@ from zmpwalk.balance.estimation import FootSensor
 from zmpwalk.balance.targets import PatternTargets, TargetSource
 from zmpwalk.constants import CONTACT_FORCE, SIDES
 from zmpwalk.pattern import WalkingPattern
+from zmpwalk.planar import yaw_of
 from zmpwalk.reference.support_polygon import signed_distance_inside, support_polygon
 from zmpwalk.robots.model import RobotModel
 from zmpwalk.simulation.log import Push, SimulationLog, check_pushes, upright_tilt
@@ -196,7 +197,10 @@ class ClosedLoop:
             tilt[j] = math.acos(max(-1.0, min(1.0, float(zaxis[2]))))
         feet: dict[str, np.ndarray] = {
             s: np.array(
-                [*data.site_xpos[mj.sole_site[s]][:2], _yaw(data.site_xmat[mj.sole_site[s]])]
+                [
+                    *data.site_xpos[mj.sole_site[s]][:2],
+                    yaw_of(data.site_xmat[mj.sole_site[s]].reshape(3, 3)),
+                ]
             )
             for s in SIDES
         }
@@ -335,8 +339,3 @@ def _hermite(
     )
     qd = ((6 * s2 - 6 * s) * (q0 - q1)) / h + (3 * s2 - 4 * s + 1) * v0 + (3 * s2 - 2 * s) * v1
     return q, qd
-
-
-def _yaw(xmat: np.ndarray) -> float:
-    R = xmat.reshape(3, 3)
-    return math.atan2(R[1, 0], R[0, 0])
